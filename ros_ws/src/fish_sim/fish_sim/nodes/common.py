@@ -1,0 +1,61 @@
+"""Small helpers shared by the rclpy adapters: time stamps, parameter descriptors, main()."""
+
+from __future__ import annotations
+
+import math
+
+import rclpy
+from builtin_interfaces.msg import Time
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+
+
+def stamp(t: float) -> Time:
+    """A builtin_interfaces/Time for t seconds of simulation time."""
+    sec = math.floor(t)
+    nsec = int(round((t - sec) * 1e9))
+    if nsec >= 1_000_000_000:
+        sec, nsec = sec + 1, nsec - 1_000_000_000
+    return Time(sec=int(sec), nanosec=nsec)
+
+
+def seconds(msg_time) -> float:
+    """Seconds of a builtin_interfaces/Time."""
+    return msg_time.sec + msg_time.nanosec * 1e-9
+
+
+def float_param(description: str, lo: float, hi: float, read_only: bool = False) -> ParameterDescriptor:
+    """Descriptor of a float parameter in [lo, hi]."""
+    return ParameterDescriptor(
+        description=description,
+        floating_point_range=[FloatingPointRange(from_value=float(lo), to_value=float(hi), step=0.0)],
+        read_only=read_only,
+    )
+
+
+def int_param(description: str, lo: int, hi: int, read_only: bool = False) -> ParameterDescriptor:
+    """Descriptor of an integer parameter in [lo, hi]."""
+    return ParameterDescriptor(
+        description=description,
+        integer_range=[IntegerRange(from_value=int(lo), to_value=int(hi), step=1)],
+        read_only=read_only,
+    )
+
+
+def text_param(description: str, read_only: bool = False) -> ParameterDescriptor:
+    return ParameterDescriptor(description=description, read_only=read_only)
+
+
+def spin_node(node_factory, args=None) -> None:
+    """Build a node, spin it until shutdown, and clean up (design.md node conventions)."""
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = node_factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()

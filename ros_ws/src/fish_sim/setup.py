@@ -1,0 +1,29 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+PACKAGE = "fish_sim"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+    ],
+    package_data={"": ["*.yaml", "*.pt", "*.json"]},
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="Fish robot maintainers",
+    maintainer_email="maintainers@fish-robot.example.org",
+    description=open("package.xml").read().split("<description>")[1].split("</description>")[0],
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            "simulator = fish_sim.nodes.simulator:main",
+            "gait = fish_sim.nodes.gait:main",
+        ],
+    },
+)
