@@ -8,9 +8,14 @@ c (equal rescaled damping), A, Omega (joint torque A sin Ωt). All functions bro
 import numpy as np
 from numpy import cos, sin
 
+
 def rhs(t, xi, eps, i1, i2, alpha, c, A, Omega):
     """ξ' = (N⁻¹(g + f), ω2) of eq. 3.5 at time t; xi has shape (..., 4)."""
-    u, w1, w2, d = xi[..., 0], xi[..., 1], xi[..., 2], xi[..., 3]
+    u = xi[..., 0]
+    w1 = xi[..., 1]
+    w2 = xi[..., 2]
+    d = xi[..., 3]
+    z = np.zeros_like(u)
     x0 = sin(d)
     x1 = x0**2
     x2 = eps**2
@@ -66,12 +71,14 @@ def rhs(t, xi, eps, i1, i2, alpha, c, A, Omega):
     r1 = -x48*(x40 + x44*x49 + x50)
     r2 = (-x41*x48*x49 + x42 + x50)/(x20 + x46 + x48*x49**2)
     r3 = w2
-    return np.stack((r0 + np.zeros_like(u), r1 + np.zeros_like(u), r2 + np.zeros_like(u), r3 + np.zeros_like(u)), axis=-1)
+    return np.stack((r0 + z, r1 + z, r2 + z, r3 + z,), axis=-1)
 
 
 def inertia(xi, eps, i1, i2):
     """Inertia-like matrix N(ξ) of eq. 3.5 / A.2 on (u_x, ω1, ω2); shape (..., 3, 3)."""
-    u, w1, w2, d = xi[..., 0], xi[..., 1], xi[..., 2], xi[..., 3]
+    u = xi[..., 0]
+    d = xi[..., 3]
+    z = np.zeros_like(u)
     x0 = 2*eps
     x1 = eps**2
     x2 = -x0 + x1 + 1
@@ -90,12 +97,16 @@ def inertia(xi, eps, i1, i2):
     r6 = x3
     r7 = x8
     r8 = x7
-    return np.stack((r0 + np.zeros_like(u), r1 + np.zeros_like(u), r2 + np.zeros_like(u), r3 + np.zeros_like(u), r4 + np.zeros_like(u), r5 + np.zeros_like(u), r6 + np.zeros_like(u), r7 + np.zeros_like(u), r8 + np.zeros_like(u)), axis=-1).reshape(u.shape + (3, 3))
+    return np.stack((r0 + z, r1 + z, r2 + z, r3 + z, r4 + z, r5 + z, r6 + z, r7 + z, r8 + z,), axis=-1).reshape(u.shape + (3, 3))
 
 
 def forces(xi, eps, i1, i2, alpha, c):
     """g(ξ) of eqs. 3.6-3.8 (gyroscopic, elastic, dissipative); shape (..., 3)."""
-    u, w1, w2, d = xi[..., 0], xi[..., 1], xi[..., 2], xi[..., 3]
+    u = xi[..., 0]
+    w1 = xi[..., 1]
+    w2 = xi[..., 2]
+    d = xi[..., 3]
+    z = np.zeros_like(u)
     x0 = w1**2
     x1 = 2*eps
     x2 = x0*x1
@@ -114,12 +125,16 @@ def forces(xi, eps, i1, i2, alpha, c):
     r0 = -c*u - 4*eps*x8 - x0*x10 - x1*x4 - x1*x6 + x10*x4 + x10*x6 + x10*x9 + x2 + x4 + x6 + x9
     r1 = -c*w1 + 4*eps*w1*w2*x11 + 2*eps*x11*x5 + u*w1*x10 + 4*w1*w2*x11*x12 - x1*x13 - 4*x10*x11*x5 - 8*x10*x11*x7 + 2*x11*x12*x5 - x14
     r2 = -alpha**2*d - c*w2 + 4*x0*x10*x11 - 2*x0*x11*x12 - x11*x2 - x14
-    return np.stack((r0 + np.zeros_like(u), r1 + np.zeros_like(u), r2 + np.zeros_like(u)), axis=-1)
+    return np.stack((r0 + z, r1 + z, r2 + z,), axis=-1)
 
 
 def energy(xi, eps, i1, i2, alpha):
     """Rescaled energy E' = T + V of eqs. A.8-A.9; shape (...)."""
-    u, w1, w2, d = xi[..., 0], xi[..., 1], xi[..., 2], xi[..., 3]
+    u = xi[..., 0]
+    w1 = xi[..., 1]
+    w2 = xi[..., 2]
+    d = xi[..., 3]
+    z = np.zeros_like(u)
     x0 = w1*w2
     x1 = w1**2
     x2 = (1/2)*x1
@@ -141,4 +156,4 @@ def energy(xi, eps, i1, i2, alpha):
     x18 = x11*x17
     x19 = 4*x14
     r0 = (1/2)*alpha**2*d**2 - eps*x5 + i1*x2 + i2*x0 + i2*x2 + i2*x4 + (1/2)*u**2 - x0*x10*x19 + 2*x0*x15 + x0 - x1*x6 + (3/2)*x10*x3 + x10*x5 - x10*x8 - x10*x9 - x11*x4 + 2*x12*x14 - x12 + x13*x8 + x13*x9 + x14*x18 + x15*x17 - x16*x19 + (7/2)*x16 - x18 + x2 - x3*x6 + x4 - x8 - x9
-    return r0 + np.zeros_like(u)
+    return r0 + z

@@ -202,19 +202,8 @@ c (equal rescaled damping), A, Omega (joint torque A sin Ωt). All functions bro
 import numpy as np
 from numpy import cos, sin
 
+
 '''
-
-
-def _emit_function(name: str, doc: str, args: str, exprs: list[sp.Expr], ret: str) -> str:
-    reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
-    printer = NumPyPrinter({"fully_qualified_modules": False})
-    lines = [f"def {name}({args}):", f'    """{doc}"""']
-    for sym, e in reps:
-        lines.append(f"    {sym} = {printer.doprint(e)}")
-    for i, e in enumerate(reduced):
-        lines.append(f"    r{i} = {printer.doprint(e)}")
-    lines.append(f"    return {ret}")
-    return "\n".join(lines) + "\n"
 
 
 def _rename(expr):
@@ -224,61 +213,36 @@ def _rename(expr):
 def emit_code() -> str:
     """Return the source of ``_generated.py`` (numpy code for rhs, N, g, energy)."""
     eq = derive()
-    unpack = "    u, w1, w2, d = xi[..., 0], xi[..., 1], xi[..., 2], xi[..., 3]\n"
-    parts = [_HEADER]
+    names = ("u", "w1", "w2", "d")
 
-    def fn(name, doc, args, exprs, stack):
-        src = _emit_function(name, doc, args, [_rename(e) for e in exprs], stack)
-        lines = src.split("\n")
-        lines.insert(2, unpack.rstrip("\n"))
-        return "\n".join(lines)
+    def fn(name, doc, args, exprs, shape=None):
+        exprs = [_rename(e) for e in exprs]
+        reps, reduced = sp.cse(exprs, symbols=sp.numbered_symbols("x"), optimizations="basic")
+        printer = NumPyPrinter({"fully_qualified_modules": False})
+        body = [f"    {sym} = {printer.doprint(e)}" for sym, e in reps]
+        body += [f"    r{i} = {printer.doprint(e)}" for i, e in enumerate(reduced)]
+        # Unpack only the state components the expressions use (u always: it fixes the shape).
+        used = set().union(*(e.free_symbols for e in exprs)) | {sp.Symbol("u")}
+        unpack = [f"    {n} = xi[..., {i}]" for i, n in enumerate(names) if sp.Symbol(n) in used]
+        items = ", ".join(f"r{i} + z" for i in range(len(exprs)))
+        out = f"np.stack(({items},), axis=-1)" if len(exprs) > 1 else "r0 + z"
+        if shape is not None:
+            out += f".reshape(u.shape + {shape})"
+        lines = [f"def {name}({args}):", f'    """{doc}"""', *unpack, "    z = np.zeros_like(u)", *body,
+                 f"    return {out}"]
+        return "\n".join(lines) + "\n"
 
-    zero = "np.zeros_like(u)"
-
-    def stack(n):
-        items = ", ".join(f"r{i} + {zero}" for i in range(n))
-        return f"np.stack(({items}), axis=-1)"
-
-    parts.append(
-        fn(
-            "rhs",
-            "ξ' = (N⁻¹(g + f), ω2) of eq. 3.5 at time t; xi has shape (..., 4).",
-            "t, xi, eps, i1, i2, alpha, c, A, Omega",
-            list(eq.rhs),
-            stack(4),
-        )
-    )
-    parts.append("\n\n")
-    parts.append(
-        fn(
-            "inertia",
-            "Inertia-like matrix N(ξ) of eq. 3.5 / A.2 on (u_x, ω1, ω2); shape (..., 3, 3).",
-            "xi, eps, i1, i2",
-            list(eq.N),
-            f"np.stack(({', '.join(f'r{i} + {zero}' for i in range(9))}), axis=-1).reshape(u.shape + (3, 3))",
-        )
-    )
-    parts.append("\n\n")
-    parts.append(
-        fn(
-            "forces",
-            "g(ξ) of eqs. 3.6-3.8 (gyroscopic, elastic, dissipative); shape (..., 3).",
-            "xi, eps, i1, i2, alpha, c",
-            list(eq.g),
-            stack(3),
-        )
-    )
-    parts.append("\n\n")
-    parts.append(
-        fn(
-            "energy",
-            "Rescaled energy E' = T + V of eqs. A.8-A.9; shape (...).",
-            "xi, eps, i1, i2, alpha",
-            [eq.energy],
-            f"r0 + {zero}",
-        )
-    )
-    return "".join(parts)
+    parts = [
+        fn("rhs", "ξ' = (N⁻¹(g + f), ω2) of eq. 3.5 at time t; xi has shape (..., 4).",
+           "t, xi, eps, i1, i2, alpha, c, A, Omega", list(eq.rhs)),
+        fn("inertia", "Inertia-like matrix N(ξ) of eq. 3.5 / A.2 on (u_x, ω1, ω2); shape (..., 3, 3).",
+           "xi, eps, i1, i2", list(eq.N), shape=(3, 3)),
+        fn("forces", "g(ξ) of eqs. 3.6-3.8 (gyroscopic, elastic, dissipative); shape (..., 3).",
+           "xi, eps, i1, i2, alpha, c", list(eq.g)),
+        fn("energy", "Rescaled energy E' = T + V of eqs. A.8-A.9; shape (...).",
+           "xi, eps, i1, i2, alpha", [eq.energy]),
+    ]
+    return _HEADER + "\n\n".join(parts)
 
 
 GENERATED_PATH = Path(__file__).with_name("_generated.py")
