@@ -17,3 +17,57 @@ for pkg in ("fish_sim", "fish_control", "fish_sensing", "fish_bringup"):
 # Every test run gets a DDS domain of its own and stays on loopback (ros-on-pip.md).
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+
+
+import pytest  # noqa: E402
+
+
+class RosHarness:
+    """One rclpy context and executor for a test; nodes added to it are torn down in reverse."""
+
+    def __init__(self):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.rclpy = rclpy
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.nodes = []
+
+    def add(self, node):
+        self.nodes.append(node)
+        self.executor.add_node(node)
+        return node
+
+    def node(self, name: str):
+        """A plain helper node for publishers and subscriptions of the test itself."""
+        return self.add(self.rclpy.create_node(name, context=self.context))
+
+    def spin_until(self, predicate, timeout: float = 5.0, step: float = 0.01) -> bool:
+        """Spin until predicate() is true or timeout [s] of wall time passes."""
+        import time
+
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=step)
+        return bool(predicate())
+
+    def close(self):
+        for node in reversed(self.nodes):
+            self.executor.remove_node(node)
+            node.destroy_node()
+        self.executor.shutdown()
+        self.rclpy.try_shutdown(context=self.context)
+
+
+@pytest.fixture
+def ros():
+    """A fresh rclpy context with an explicit SingleThreadedExecutor (design.md conventions)."""
+    harness = RosHarness()
+    try:
+        yield harness
+    finally:
+        harness.close()

@@ -22,7 +22,9 @@ def list_executables(package: str) -> list[str]:
     try:
         prefix = Path(get_package_prefix(package))
     except PackageNotFoundError:
-        raise ExecutableNotFound(f"package {package!r} not found in the ament index (is the workspace sourced?)") from None
+        raise ExecutableNotFound(
+            f"package {package!r} not found in the ament index (is the workspace sourced?)"
+        ) from None
     folder = prefix / "lib" / package
     if not folder.is_dir():
         return []

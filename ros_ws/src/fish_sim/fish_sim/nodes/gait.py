@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import math
 
-from fish_msgs.msg import TorqueCommand
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
 
+from fish_msgs.msg import TorqueCommand
 from fish_sim.nodes.common import float_param, spin_node
 
 

@@ -10,10 +10,7 @@ from __future__ import annotations
 
 import math
 
-import rclpy
 import yaml
-from fish_msgs.msg import BodyKinematics, TorqueCommand
-from fish_msgs.srv import ResetSimulation
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -22,6 +19,8 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
+from fish_msgs.msg import BodyKinematics, TorqueCommand
+from fish_msgs.srv import ResetSimulation
 from fish_sim.actuator import TorqueInput
 from fish_sim.models import SimulationDiverged, SleighModel
 from fish_sim.nodes.common import float_param, spin_node, stamp, text_param
@@ -44,15 +43,20 @@ class SimulatorNode(Node):
             raise ValueError(f"parameter preset: {err}") from None
         for name in SLEIGH_FIELDS:
             self.declare_parameter(
-                f"sleigh.{name}", getattr(defaults, name), float_param(f"sleigh parameter {name} (eq. 2.6-2.7)", 0.0, 1e3)
+                f"sleigh.{name}",
+                getattr(defaults, name),
+                float_param(f"sleigh parameter {name} (eq. 2.6-2.7)", 0.0, 1e3),
             )
         self.declare_parameter("integration_dt", 0.01, float_param("integration step [s]", 1e-4, 0.1))
         self.declare_parameter("publish_rate", 50.0, float_param("kinematics and odometry rate [Hz]", 1.0, 1000.0))
-        self.declare_parameter(
-            "real_time_factor", 1.0, float_param("simulated seconds per wall second", 0.01, 1000.0)
-        )
+        self.declare_parameter("real_time_factor", 1.0, float_param("simulated seconds per wall second", 0.01, 1000.0))
         self.declare_parameter("torque_limit", 4.0, float_param("actuator torque limit [N m]", 0.0, 1e3))
         self.declare_parameter("torque_timeout", 0.5, float_param("hold a command at most this long [s]", 0.0, 60.0))
+        self.declare_parameter(
+            "start_paused",
+            False,
+            text_param("start paused; the pause service (data=false) starts the clock", read_only=True),
+        )
         self.declare_parameter("frame_id", "odom", text_param("fixed frame", read_only=True))
         self.declare_parameter("child_frame_id", "base_link", text_param("body frame", read_only=True))
 
@@ -61,7 +65,7 @@ class SimulatorNode(Node):
             raise ValueError(f"parameter scenario: unknown scenario {scenario!r}; choose one of {SCENARIOS}")
         self.model = self._build_model(self._sleigh_params_from({}))
         self.torque = TorqueInput(self._float("torque_limit"), self._float("torque_timeout"))
-        self.paused = False
+        self.paused = bool(self.get_parameter("start_paused").value)
         self.frame_id = self._text("frame_id")
         self.child_frame_id = self._text("child_frame_id")
 
