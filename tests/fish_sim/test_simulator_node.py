@@ -1,63 +1,215 @@
-"""The simulator node in process: parameters are validated, torque moves the body."""
+"""The simulator node in process: parameters, scenarios, rates, lockstep, reset, fuzz."""
 
 import math
 
+import numpy as np
 import pytest
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
 from rclpy.parameter import Parameter
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from visualization_msgs.msg import MarkerArray
 
-from fish_msgs.msg import BodyKinematics, TorqueCommand
+from fish_msgs.msg import BodyKinematics, LateralLine, ScenarioTruth, TorqueCommand
+from fish_msgs.srv import ResetSimulation, StepSimulation
+from fish_sim import scenario as scenarios
 from fish_sim.nodes.simulator import SimulatorNode
 
-
-@pytest.fixture
-def sim(ros):
-    node = ros.add(SimulatorNode(context=ros.context, parameter_overrides=[Parameter("real_time_factor", value=20.0)]))
-    return node
-
-
-def test_out_of_range_parameter_is_refused_with_a_reason_and_old_value_kept(sim):
-    old = sim.get_parameter("publish_rate").value
-    result = sim.set_parameters([Parameter("publish_rate", value=1e6)])[0]
-    assert not result.successful
-    assert "publish_rate" in result.reason or "range" in result.reason
-    assert sim.get_parameter("publish_rate").value == old
-
-
-def test_inconsistent_sleigh_parameter_is_refused_and_nothing_half_applied(sim):
-    m_old = sim.get_parameter("sleigh.m").value
-    b_old = sim.get_parameter("sleigh.b").value
-    results = sim.set_parameters_atomically([Parameter("sleigh.b", value=0.2), Parameter("sleigh.m", value=0.0)])
-    assert not results.successful
-    assert "m must be positive" in results.reason
-    assert sim.get_parameter("sleigh.m").value == m_old
-    assert sim.get_parameter("sleigh.b").value == b_old
-    assert sim.model.params.m == m_old and sim.model.params.b == b_old
+TOPIC_TYPES = {
+    "kinematics": BodyKinematics,
+    "odom": Odometry,
+    "pose": PoseStamped,
+    "joint_states": JointState,
+    "lateral_line": LateralLine,
+    "markers": MarkerArray,
+    "trail": Path,
+    "ground_truth": ScenarioTruth,
+    "clock": Clock,
+}
+DEEP_BEST_EFFORT = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
-def test_unknown_preset_is_refused(sim):
-    result = sim.set_parameters([Parameter("preset", value="warp")])[0]
-    assert not result.successful and "low_speed" in result.reason
+def _simulator(ros, **params):
+    overrides = [Parameter(k, value=v) for k, v in params.items()]
+    return ros.add(SimulatorNode(context=ros.context, parameter_overrides=overrides))
 
 
-def test_torque_turns_the_body_and_nan_torque_is_refused(ros, sim):
+def _collect(ros, topics=TOPIC_TYPES):
     probe = ros.node("probe")
-    received = []
-    probe.create_subscription(BodyKinematics, "/fish/kinematics", received.append, qos_profile_sensor_data)
+    got = {name: [] for name in topics}
+    for name, typ in topics.items():
+        path = "/clock" if name == "clock" else f"/fish/{name}"
+        probe.create_subscription(typ, path, got[name].append, DEEP_BEST_EFFORT)
+    return probe, got
+
+
+def _torque(value):
+    msg = TorqueCommand()
+    msg.torque = value
+    return msg
+
+
+def test_out_of_range_parameter_is_refused_with_a_reason_and_old_value_kept(ros):
+    sim = _simulator(ros, real_time_factor=20.0)
+    old = sim.get_parameter("rate.kinematics").value
+    result = sim.set_parameters([Parameter("rate.kinematics", value=1e6)])[0]
+    assert not result.successful and result.reason
+    assert sim.get_parameter("rate.kinematics").value == old
+
+
+def test_inconsistent_rate_is_refused_and_nothing_half_applied(ros):
+    sim = _simulator(ros, real_time_factor=20.0)
+    rates = dict(sim.sim.rates)
+    # Each value is in range, but 500 Hz is faster than the sleigh's 0.01 s step.
+    result = sim.set_parameters_atomically(
+        [Parameter("rate.odom", value=20.0), Parameter("rate.kinematics", value=500.0)]
+    )
+    assert not result.successful
+    assert "shorter than the model step" in result.reason
+    assert sim.sim.rates == rates
+    assert sim.get_parameter("rate.odom").value == -1.0
+
+
+def test_scenario_parameters_change_only_through_reset(ros):
+    sim = _simulator(ros, real_time_factor=20.0)
+    result = sim.set_parameters([Parameter("sleigh.preset", value="high_speed")])[0]
+    assert not result.successful and "reset" in result.reason
+    bad = sim.set_parameters([Parameter("sleigh.preset", value="warp")])[0]
+    assert not bad.successful and "low_speed" in bad.reason
+    assert sim.set_parameters([Parameter("scenario", value="two_link_sleigh")])[0].successful is False
+
+
+def test_torque_turns_the_body_and_nan_torque_is_refused(ros):
+    sim = _simulator(ros, real_time_factor=20.0)
+    probe, got = _collect(ros, {"kinematics": BodyKinematics})
     pub = probe.create_publisher(TorqueCommand, "/fish/torque_cmd", 10)
+    received = got["kinematics"]
     assert ros.spin_until(lambda: len(received) > 5)
     assert abs(received[-1].omega) < 1e-12  # at rest without torque
-
-    def push(value):
-        msg = TorqueCommand()
-        msg.torque = value
-        pub.publish(msg)
-
-    push(math.nan)
+    pub.publish(_torque(math.nan))
     ros.spin_until(lambda: sim.torque.stats.refused_non_finite > 0, timeout=2.0)
     assert sim.torque.stats.refused_non_finite == 1
     n = len(received)
-    push(1.0)
-    assert ros.spin_until(lambda: len(received) > n + 10 and received[-1].omega > 0.05)
+
+    def pushed_and_turning():
+        pub.publish(_torque(1.0))
+        return len(received) > n + 10 and received[-1].omega > 0.05
+
+    assert ros.spin_until(pushed_and_turning)
     assert all(math.isfinite(k.omega) for k in received)
     assert received[-1].header.frame_id == "odom" and received[-1].child_frame_id == "base_link"
+
+
+def _lockstep_run(ros, scenario, periods, torques):
+    sim = _simulator(ros, time_mode="lockstep", scenario=scenario, seed=3)
+    probe, got = _collect(ros)
+    # Wait for discovery only: the samples published at t = 0 went out before the probe existed.
+    assert ros.spin_until(lambda: all(p.get_subscription_count() > 0 for p in sim.pubs.values()))
+    for k in range(periods):
+        n = len(got["kinematics"])
+        sim._on_torque(_torque(float(torques[k % len(torques)])))
+        assert ros.spin_until(lambda: len(got["kinematics"]) > n, timeout=5.0)
+    ros.spin_until(lambda: False, timeout=0.2)
+    return sim, got
+
+
+@pytest.mark.parametrize("name", scenarios.names())
+def test_each_scenario_publishes_every_topic_at_its_rate_for_5_s(ros, name):
+    sim, got = _lockstep_run(ros, name, 50, [0.5, -0.5])
+    duration = sim.sim.time
+    assert duration == pytest.approx(5.0)
+    for topic, rate in sim.sim.rates.items():
+        expected = rate * duration
+        count = len(got[topic])
+        assert abs(count - expected) <= max(1.0, 0.05 * expected), (topic, count, expected)
+    if sim.sim.model.lateral_line() is None:
+        assert not got["lateral_line"]
+    k = got["kinematics"][-1]
+    assert all(math.isfinite(v) for v in (k.x, k.y, k.heading, k.u, k.v, k.omega))
+    markers = got["markers"][-1].markers
+    assert markers and all(m.header.frame_id == "odom" for m in markers)
+    assert all(len(m.points) >= 2 for m in markers if m.ns == "bodies")
+    assert got["trail"][-1].poses and got["trail"][-1].header.frame_id == "odom"
+    assert got["joint_states"][-1].name[-1] == "reaction_wheel"
+    truth = got["ground_truth"][-1]
+    assert truth.scenario == name and len(truth.names) == len(truth.values)
+
+
+def test_lockstep_runs_with_the_same_seed_are_bit_identical(ros):
+    rng = np.random.default_rng(0)
+    torques = rng.uniform(-1.0, 1.0, 30)
+    runs = []
+    for _ in range(2):
+        sim, got = _lockstep_run(ros, "sleigh", 30, torques)
+        runs.append(
+            [
+                (k.header.stamp.sec, k.header.stamp.nanosec, k.x, k.y, k.heading, k.u, k.v, k.omega)
+                for k in got["kinematics"]
+            ]
+        )
+        ros.executor.remove_node(sim)
+        ros.nodes.remove(sim)
+        sim.destroy_node()
+    assert len(runs[0]) == len(runs[1]) > 100
+    assert runs[0] == runs[1]  # exact equality, not approximate
+
+
+def test_reset_switches_scenario_and_refuses_malformed_requests(ros):
+    sim = _simulator(ros, time_mode="lockstep")
+    probe = ros.node("client")
+    reset = probe.create_client(ResetSimulation, "/fish/reset")
+    step = probe.create_client(StepSimulation, "/fish/step")
+    assert reset.wait_for_service(timeout_sec=5.0)
+
+    def call(client, req):
+        future = client.call_async(req)
+        assert ros.spin_until(future.done, timeout=5.0)
+        return future.result()
+
+    bad = [
+        ResetSimulation.Request(scenario="warp_drive"),
+        ResetSimulation.Request(overrides_yaml="{m: [1, 2"),  # not YAML
+        ResetSimulation.Request(overrides_yaml="- just\n- a list"),
+        ResetSimulation.Request(overrides_yaml="{no_such_parameter: 1}"),
+        ResetSimulation.Request(overrides_yaml="{dt: .nan}"),
+        ResetSimulation.Request(overrides_yaml="{dt: 5.0}"),
+        ResetSimulation.Request(overrides_yaml="{preset: warp}"),
+        ResetSimulation.Request(seed=2**40),
+    ]
+    for req in bad:
+        res = call(reset, req)
+        assert not res.success and res.message, req
+        assert res.scenario == "sleigh"
+    assert sim.stats["refused_requests"] == len(bad)
+
+    res = call(reset, ResetSimulation.Request(scenario="two_link_sleigh", overrides_yaml="{A: 1.2}", seed=9))
+    assert res.success, res.message
+    assert sim.get_parameter("scenario").value == "two_link_sleigh"
+    assert sim.get_parameter("two_link_sleigh.A").value == 1.2
+    assert sim.get_parameter("seed").value == 9
+    res = call(step, StepSimulation.Request(periods=0))
+    assert not res.success
+    res = call(step, StepSimulation.Request(periods=3))
+    assert res.success and res.time.sec + res.time.nanosec * 1e-9 == pytest.approx(0.3)
+
+
+def test_fuzzed_torques_keep_states_finite_and_are_counted(ros):
+    sim = _simulator(ros, time_mode="lockstep", torque_limit=2.0)
+    probe, got = _collect(ros, {"kinematics": BodyKinematics})
+    rng = np.random.default_rng(42)
+    values = list(rng.normal(0.0, 1e6, 40)) + [math.nan, math.inf, -math.inf, 1e308, -1e308, 0.0] * 3
+    rng.shuffle(values)
+    for v in values:
+        sim._on_torque(_torque(float(v)))
+        ros.executor.spin_once(timeout_sec=0.0)
+    ros.spin_until(lambda: False, timeout=0.3)
+    stats = sim.torque.stats
+    assert stats.refused_non_finite == 9
+    assert stats.clamped >= 40
+    assert stats.accepted == len(values) - 9
+    assert sim.sim.time == pytest.approx(0.1 * stats.accepted)
+    assert got["kinematics"] and all(
+        all(math.isfinite(v) for v in (k.x, k.y, k.heading, k.u, k.v, k.omega)) for k in got["kinematics"]
+    )

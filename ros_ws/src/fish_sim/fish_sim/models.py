@@ -1,14 +1,15 @@
-"""Simulation models behind the simulator node: each advances in time under a torque and
-reports the body's kinematics. The node only converts these to messages.
+"""Simulation models behind the simulator node, one interface for every physics.
 
-A model has ``advance(duration, torque)``, ``kinematics()`` and ``time``; the torque is held
-over ``duration``, which the model splits into integration steps of at most ``dt``.
+A model advances by its fixed step ``dt`` under a torque held over the step (``step``), and
+reports what the robot's drivers would measure: body kinematics, joint angles, lateral-line
+pressures, and, for visualisation and evaluation, the body outlines, the wake vortices and
+the scenario's ground truth. The node only converts these to messages.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -37,16 +38,42 @@ class Kinematics:
     link_names: tuple[str, ...] = ()
     link_angles: tuple[float, ...] = ()
     link_rates: tuple[float, ...] = ()
-    joint_names: tuple[str, ...] = field(default=())
-    joint_angles: tuple[float, ...] = field(default=())
-    joint_rates: tuple[float, ...] = field(default=())
 
 
-def _substeps(duration: float, dt: float) -> tuple[int, float]:
-    if not (math.isfinite(duration) and duration >= 0.0):
-        raise ValueError(f"duration must be finite and non-negative, got {duration!r}")
-    n = max(1, math.ceil(duration / dt - 1e-9))
-    return n, duration / n
+@dataclass(frozen=True)
+class JointSample:
+    """Joint positions [rad] and velocities [rad/s], as sensor_msgs/JointState carries them."""
+
+    names: tuple[str, ...]
+    positions: tuple[float, ...]
+    velocities: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class PressureSample:
+    """Lateral-line sample: absolute pressures [Pa] at sensor positions (n, 2) in the body frame [m]."""
+
+    pressure: np.ndarray
+    positions: np.ndarray
+    ambient: float
+    variance: float = 0.0
+
+
+@dataclass(frozen=True)
+class Truth:
+    """Ground truth of a scenario (for evaluation only)."""
+
+    names: tuple[str, ...]
+    values: tuple[float, ...]
+    label_names: tuple[str, ...] = ()
+    label_values: tuple[str, ...] = ()
+
+
+def check_finite_state(name: str, t: float, values, last) -> None:
+    """Raise SimulationDiverged with a diagnosis when a state is not finite."""
+    arr = np.asarray(values, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise SimulationDiverged(f"{name} state became non-finite at t={t:.4f} s; last finite state {last}")
 
 
 class SleighModel:
@@ -62,23 +89,105 @@ class SleighModel:
         if not all(math.isfinite(s) for s in self.state):
             raise ValueError(f"state0 must be finite, got {state0!r}")
 
-    def advance(self, duration: float, torque: float) -> None:
-        """Integrate over duration [s] with the torque held constant."""
-        n, h = _substeps(duration, self.dt)
-        s = self.state
-        for _ in range(n):
-            s = sleigh.rk4_step(s, torque, h, self.params)
-        if not all(math.isfinite(v) for v in s):
-            raise SimulationDiverged(
-                f"sleigh state became non-finite at t={self.time + duration:.3f} s "
-                f"(torque {torque}, last finite state {self.state})"
-            )
+    def step(self, torque: float) -> None:
+        """Integrate one step dt [s] with the torque held constant."""
+        s = sleigh.rk4_step(self.state, torque, self.dt, self.params)
+        check_finite_state("sleigh", self.time + self.dt, s, self.state)
         self.state = s
-        self.time += duration
+        self.time += self.dt
+
+    def advance(self, duration: float, torque: float) -> None:
+        """Integrate over duration [s] (a whole number of steps) with the torque held."""
+        for _ in range(max(1, round(duration / self.dt))):
+            self.step(torque)
 
     def kinematics(self) -> Kinematics:
         x, y, theta, u, omega = self.state
         return Kinematics(t=self.time, x=x, y=y, heading=theta, u=u, v=self.params.b * omega, omega=omega)
 
-    def state_array(self) -> np.ndarray:
-        return np.array(self.state)
+    def joints(self) -> JointSample | None:
+        return None
+
+    def lateral_line(self) -> PressureSample | None:
+        return None
+
+    def outlines(self) -> list[np.ndarray]:
+        """The sleigh drawn as a unit-length slender body around the centre of mass."""
+        x, y, theta = self.state[:3]
+        s = np.linspace(0.0, 2.0 * np.pi, 33)
+        local = np.column_stack((0.5 * np.cos(s), 0.08 * np.sin(s)))
+        c, sn = math.cos(theta), math.sin(theta)
+        return [local @ np.array([[c, sn], [-sn, c]]) + (x, y)]
+
+    def vortices(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return None
+
+    def truth(self) -> Truth:
+        p = self.params
+        return Truth(names=("m", "I", "b", "c_u", "c_omega"), values=(p.m, p.I, p.b, p.c_u, p.c_omega))
+
+
+class TwoLinkModel:
+    """The two-link Chaplygin sleigh of chapter 3, its joint driven by A sin(Omega t) (eq. 3.10).
+
+    Pose and link angles in the rescaled units of §3.2. The commanded torque is not used: the
+    chapter's forcing is the joint torque of the parameters.
+    """
+
+    uses_torque = False
+
+    def __init__(self, params, dt: float, state0):
+        from fish_sim.physics.two_link import model as two_link
+
+        self._tl = two_link
+        self.params = params
+        self.dt = dt
+        self.time = 0.0
+        self.state = np.asarray(state0, dtype=float)
+
+    def step(self, torque: float) -> None:
+        s = self._tl.step(self.state, self.time, self.dt, self.params)
+        check_finite_state("two-link sleigh", self.time + self.dt, s, self.state)
+        self.state = s
+        self.time += self.dt
+
+    def _conf(self):
+        return self._tl.configuration(self.state, self.params)
+
+    def kinematics(self) -> Kinematics:
+        c = self._conf()
+        th1, u = float(c.theta1), float(self.state[self._tl.UX])
+        return Kinematics(
+            t=self.time,
+            x=float(c.x),
+            y=float(c.y),
+            heading=th1,
+            u=u,
+            v=0.0,
+            omega=float(c.omega1),
+            link_names=("head", "tail"),
+            link_angles=(float(c.theta2), th1),
+            link_rates=(float(c.omega2), float(c.omega1)),
+        )
+
+    def joints(self) -> JointSample | None:
+        delta = float(self.state[self._tl.DELTA])
+        return JointSample(("tail_hinge",), (delta,), (float(self.state[self._tl.OMEGA2]),))
+
+    def lateral_line(self) -> PressureSample | None:
+        return None
+
+    def outlines(self) -> list[np.ndarray]:
+        c = self._conf()
+        tail = np.array([[float(c.x), float(c.y)], [float(c.joint_x), float(c.joint_y)]])
+        head = np.array([[float(c.joint_x), float(c.joint_y)], [float(c.head_x), float(c.head_y)]])
+        return [tail, head]
+
+    def vortices(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return None
+
+    def truth(self) -> Truth:
+        p = self.params
+        return Truth(
+            names=("eps", "gamma", "alpha", "c", "A", "Omega"), values=(p.eps, p.gamma, p.alpha, p.c, p.A, p.Omega)
+        )

@@ -1,223 +1,406 @@
 """The simulator node: stands in for the robot's drivers.
 
-Subscribes ``torque_cmd`` (fish_msgs/TorqueCommand); publishes ``kinematics``
-(fish_msgs/BodyKinematics), ``odom`` (nav_msgs/Odometry) and ``/clock``. Services ``reset``
-(fish_msgs/ResetSimulation) and ``pause`` (std_srvs/SetBool). The physics lives in
-fish_sim.models; this node only converts messages and paces time.
+Subscribes ``torque_cmd`` (fish_msgs/TorqueCommand). Publishes ``kinematics``
+(fish_msgs/BodyKinematics), ``odom`` (nav_msgs/Odometry), ``pose`` (geometry_msgs/PoseStamped),
+``trail`` (nav_msgs/Path), ``joint_states`` (sensor_msgs/JointState), ``lateral_line``
+(fish_msgs/LateralLine, where the scenario has one), ``markers`` (visualization_msgs/MarkerArray:
+bodies and wake vortices), ``ground_truth`` (fish_msgs/ScenarioTruth) and ``/clock``, all in the
+``odom`` frame. Services ``reset`` (fish_msgs/ResetSimulation), ``pause`` (std_srvs/SetBool) and
+``step`` (fish_msgs/StepSimulation, lockstep mode).
+
+Time modes: ``realtime`` paces the simulation by the wall clock times ``real_time_factor`` and
+warns when it cannot keep up; ``lockstep`` advances one control period per torque command (or
+step request), so runs are deterministic. The physics is in fish_sim.models / fish_sim.scenarios;
+this node converts messages and paces time.
 """
 
 from __future__ import annotations
 
 import math
+import time
 
 import yaml
-from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import SetParametersResult
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry, Path
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
+from visualization_msgs.msg import MarkerArray
 
-from fish_msgs.msg import BodyKinematics, TorqueCommand
-from fish_msgs.srv import ResetSimulation
+from fish_msgs.msg import BodyKinematics, LateralLine, ScenarioTruth, TorqueCommand
+from fish_msgs.srv import ResetSimulation, StepSimulation
+from fish_sim import scenario as scenarios
 from fish_sim.actuator import TorqueInput
-from fish_sim.models import SimulationDiverged, SleighModel
-from fish_sim.nodes.common import float_param, spin_node, stamp, text_param
-from fish_sim.physics import sleigh
+from fish_sim.models import SimulationDiverged
+from fish_sim.nodes import conversions as conv
+from fish_sim.nodes.common import float_param, int_param, spin_node, stamp, text_param
+from fish_sim.simulation import Simulation
 
-SCENARIOS = ("sleigh",)
-SLEIGH_FIELDS = ("m", "I", "b", "c_u", "c_omega")
+TOPICS = ("kinematics", "odom", "pose", "joint_states", "lateral_line", "markers", "trail", "ground_truth", "clock")
+DEFAULT_RATES = {"pose": 10.0, "trail": 2.0, "ground_truth": 1.0, "clock": 100.0}
+TIME_MODES = ("realtime", "lockstep")
 
 
 class SimulatorNode(Node):
-    """Advances a model in real time (scaled by real_time_factor) and publishes its state."""
+    """Runs a scenario's model and publishes what the robot's drivers would."""
 
     def __init__(self, **kwargs):
         super().__init__("simulator", namespace=kwargs.pop("namespace", "fish"), **kwargs)
-        self.declare_parameter("scenario", "sleigh", text_param(f"scenario to simulate: one of {SCENARIOS}"))
-        self.declare_parameter("preset", "low_speed", text_param(f"sleigh preset of §2.4: {sorted(sleigh.PRESETS)}"))
-        try:
-            defaults = sleigh.preset(self._text("preset"))
-        except ValueError as err:
-            raise ValueError(f"parameter preset: {err}") from None
-        for name in SLEIGH_FIELDS:
-            self.declare_parameter(
-                f"sleigh.{name}",
-                getattr(defaults, name),
-                float_param(f"sleigh parameter {name} (eq. 2.6-2.7)", 0.0, 1e3),
-            )
-        self.declare_parameter("integration_dt", 0.01, float_param("integration step [s]", 1e-4, 0.1))
-        self.declare_parameter("publish_rate", 50.0, float_param("kinematics and odometry rate [Hz]", 1.0, 1000.0))
+        names = scenarios.names()
+        self.declare_parameter("scenario", "sleigh", text_param(f"scenario: one of {names}; change it with reset"))
+        self.declare_parameter("time_mode", "realtime", text_param(f"one of {TIME_MODES}", read_only=True))
         self.declare_parameter("real_time_factor", 1.0, float_param("simulated seconds per wall second", 0.01, 1000.0))
-        self.declare_parameter("torque_limit", 4.0, float_param("actuator torque limit [N m]", 0.0, 1e3))
-        self.declare_parameter("torque_timeout", 0.5, float_param("hold a command at most this long [s]", 0.0, 60.0))
         self.declare_parameter(
-            "start_paused",
-            False,
-            text_param("start paused; the pause service (data=false) starts the clock", read_only=True),
+            "control_period", 0.1, float_param("lockstep: simulated time per command [s]", 1e-4, 10.0)
         )
+        self.declare_parameter("torque_limit", 4.0, float_param("actuator torque limit [N m]", 0.0, 1e3))
+        self.declare_parameter(
+            "torque_timeout", 0.5, float_param("a command older than this falls back to 0 [s]", 0.0, 60.0)
+        )
+        self.declare_parameter("wheel_inertia", 0.1, float_param("reaction wheel inertia I_r [kg m^2]", 1e-6, 1e3))
+        self.declare_parameter("seed", 1, int_param("random seed of the scenario (noise, jitter)", 0, 2**31 - 1))
+        self.declare_parameter("trail_length", 500, int_param("poses kept in the trail", 1, 100000))
+        self.declare_parameter("start_paused", False, ParameterDescriptor(description="start paused", read_only=True))
         self.declare_parameter("frame_id", "odom", text_param("fixed frame", read_only=True))
         self.declare_parameter("child_frame_id", "base_link", text_param("body frame", read_only=True))
+        for topic in TOPICS:
+            self.declare_parameter(
+                f"rate.{topic}",
+                -1.0,
+                float_param(f"rate of {topic} [Hz]; -1 takes the scenario's, 0 disables", -1.0, 1e4),
+            )
+        for name in names:
+            sc = scenarios.get(name)
+            file_values = scenarios.load_yaml_values(name)
+            for spec in sc.params:
+                default = spec.coerce(file_values.get(spec.name, spec.default))
+                desc = ParameterDescriptor(description=f"{sc.name}: {spec.description}")
+                if isinstance(spec.default, float):
+                    desc = float_param(f"{sc.name}: {spec.description}", spec.lo, spec.hi)
+                self.declare_parameter(f"{name}.{spec.name}", default, desc)
 
-        scenario = self._text("scenario")
-        if scenario not in SCENARIOS:
-            raise ValueError(f"parameter scenario: unknown scenario {scenario!r}; choose one of {SCENARIOS}")
-        self.model = self._build_model(self._sleigh_params_from({}))
-        self.torque = TorqueInput(self._float("torque_limit"), self._float("torque_timeout"))
-        self.paused = bool(self.get_parameter("start_paused").value)
-        self.frame_id = self._text("frame_id")
-        self.child_frame_id = self._text("child_frame_id")
+        scenario_name = self._get("scenario")
+        if scenario_name not in names:
+            raise ValueError(f"parameter scenario: unknown scenario {scenario_name!r}; choose one of {names}")
+        if self._get("time_mode") not in TIME_MODES:
+            raise ValueError(f"parameter time_mode must be one of {TIME_MODES}, got {self._get('time_mode')!r}")
+        self.lockstep = self._get("time_mode") == "lockstep"
+        self.frame_id = self._get("frame_id")
+        self.child_frame_id = self._get("child_frame_id")
+        self.paused = bool(self._get("start_paused"))
+        self.torque = TorqueInput(self._get("torque_limit"), self._get("torque_timeout"))
+        self.stats = {"max_step_lag_ms": 0.0, "overruns": 0, "steps": 0, "refused_requests": 0}
 
-        self.pub_kin = self.create_publisher(BodyKinematics, "kinematics", qos_profile_sensor_data)
-        self.pub_odom = self.create_publisher(Odometry, "odom", qos_profile_sensor_data)
-        self.pub_clock = self.create_publisher(Clock, "/clock", QoSProfile(depth=10))
+        sensor = qos_profile_sensor_data
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.pubs = {
+            "kinematics": self.create_publisher(BodyKinematics, "kinematics", sensor),
+            "odom": self.create_publisher(Odometry, "odom", sensor),
+            "pose": self.create_publisher(PoseStamped, "pose", 10),
+            "joint_states": self.create_publisher(JointState, "joint_states", sensor),
+            "lateral_line": self.create_publisher(LateralLine, "lateral_line", sensor),
+            "markers": self.create_publisher(MarkerArray, "markers", 10),
+            "trail": self.create_publisher(Path, "trail", 10),
+            "ground_truth": self.create_publisher(ScenarioTruth, "ground_truth", latched),
+            "clock": self.create_publisher(Clock, "/clock", 10),
+        }
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self.create_timer(1.0, self._publish_diagnostics)
         self.create_subscription(TorqueCommand, "torque_cmd", self._on_torque, QoSProfile(depth=10))
         self.create_service(ResetSimulation, "reset", self._on_reset)
         self.create_service(SetBool, "pause", self._on_pause)
+        self.create_service(StepSimulation, "step", self._on_step)
+
+        self._load(scenario_name, self._scenario_values(scenario_name), self._get("seed"))
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self._timer = None
-        self._start_timer()
-        self._publish()
+        if not self.lockstep:
+            self._start_timer()
         self.get_logger().info(
-            f"simulating {scenario} ({self.model.params}), {self._float('publish_rate'):g} Hz, "
-            f"real-time factor {self._float('real_time_factor'):g}"
+            f"scenario {scenario_name}, {self._get('time_mode')} mode"
+            + ("" if self.lockstep else f", real-time factor {self._get('real_time_factor'):g}")
+            + (", paused" if self.paused else "")
         )
 
     # --- parameters -------------------------------------------------------------------
-    def _float(self, name: str) -> float:
-        return float(self.get_parameter(name).value)
+    def _get(self, name: str):
+        return self.get_parameter(name).value
 
-    def _text(self, name: str) -> str:
-        return str(self.get_parameter(name).value)
+    def _scenario_values(self, name: str, changes: dict | None = None) -> dict:
+        changes = changes or {}
+        sc = scenarios.get(name)
+        return {p.name: changes.get(f"{name}.{p.name}", self._get(f"{name}.{p.name}")) for p in sc.params}
 
-    def _sleigh_params_from(self, changes: dict) -> sleigh.SleighParams:
-        values = {n: changes.get(f"sleigh.{n}", self._float(f"sleigh.{n}")) for n in SLEIGH_FIELDS}
-        return sleigh.SleighParams(**values)
+    def _rates(self, changes: dict | None = None) -> dict[str, float]:
+        changes = changes or {}
+        out = {}
+        for topic in TOPICS:
+            value = float(changes.get(f"rate.{topic}", self._get(f"rate.{topic}")))
+            if value < 0.0:
+                value = self.scenario.rates.get(topic, DEFAULT_RATES.get(topic, 0.0))
+            out[topic] = value
+        if self.sim is not None and self.sim.model.lateral_line() is None:
+            out["lateral_line"] = 0.0
+        return out
 
-    def _build_model(self, params: sleigh.SleighParams) -> SleighModel:
-        return SleighModel(params, dt=self._float("integration_dt"))
+    def _load(self, name: str, values: dict, seed: int) -> None:
+        """Build the scenario's model; raises ValueError (naming the field) and changes nothing then."""
+        sc = scenarios.get(name)
+        checked = sc.validate(values)
+        model = sc.build(checked, int(seed))
+        self.scenario, self.scenario_values, self.seed = sc, checked, int(seed)
+        self.sim = None
+        self.sim = Simulation(model, {}, self.torque, self._get("control_period"), self._get("wheel_inertia"))
+        self.sim.set_rates(self._rates())
+        self.torque.reset()
+        self._lockstep_torque = 0.0
+        self.trail = Path()
+        self.trail.header.frame_id = self.frame_id
+        self._anchor()
+        self._publish(TOPICS)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
         changes = {p.name: p.value for p in params}
-        if "scenario" in changes and changes["scenario"] != self._text("scenario"):
-            return SetParametersResult(successful=False, reason="scenario changes only through the reset service")
-        if "preset" in changes and changes["preset"] not in sleigh.PRESETS:
-            return SetParametersResult(
-                successful=False, reason=f"unknown preset {changes['preset']!r}; choose one of {sorted(sleigh.PRESETS)}"
-            )
         for name, value in changes.items():
             if isinstance(value, float) and not math.isfinite(value):
                 return SetParametersResult(successful=False, reason=f"{name} must be finite, got {value}")
+        if "scenario" in changes and changes["scenario"] != self.scenario.name:
+            return SetParametersResult(successful=False, reason="the scenario changes only through the reset service")
+        current = self.scenario.name
+        touched = {k for k in changes if k.startswith(current + ".")}
         try:
-            new_params = self._sleigh_params_from(changes)
+            for k in changes:
+                head = k.split(".", 1)[0]
+                if head in scenarios.names() and head != current:
+                    scenarios.get(head).validate({k.split(".", 1)[1]: changes[k]})
+            if touched:
+                values = self.scenario.validate(self._scenario_values(current, changes))
+                if values != self.scenario_values:
+                    return SetParametersResult(
+                        successful=False,
+                        reason=f"{sorted(touched)}: scenario parameters take effect through the reset service",
+                    )
+            rates = self._rates(changes)
+            self.sim.set_rates(rates)
         except ValueError as err:
             return SetParametersResult(successful=False, reason=str(err))
-        # Applied only once every check passed, so a refusal leaves nothing half-set.
-        self.model.params = new_params
-        if "integration_dt" in changes:
-            self.model.dt = float(changes["integration_dt"])
+        # Everything checked: apply the rest.
         if "torque_limit" in changes:
             self.torque.limit = float(changes["torque_limit"])
         if "torque_timeout" in changes:
             self.torque.timeout = float(changes["torque_timeout"])
-        if {"publish_rate", "real_time_factor"} & changes.keys():
-            rate = float(changes.get("publish_rate", self._float("publish_rate")))
-            rtf = float(changes.get("real_time_factor", self._float("real_time_factor")))
-            self._start_timer(rate, rtf)
+        if "control_period" in changes:
+            self.sim.control_period = self.sim._check_period("control_period", float(changes["control_period"]))
+        if "real_time_factor" in changes and not self.lockstep:
+            self._start_timer(float(changes["real_time_factor"]))
         return SetParametersResult(successful=True)
 
     # --- time -------------------------------------------------------------------------
-    def _start_timer(self, rate: float | None = None, rtf: float | None = None) -> None:
-        rate = rate or self._float("publish_rate")
-        rtf = rtf or self._float("real_time_factor")
-        self.period = 1.0 / rate
+    def _anchor(self) -> None:
+        self._wall0 = time.monotonic()
+        self._sim0 = self.sim.time
+
+    def _start_timer(self, rtf: float | None = None) -> None:
+        rtf = rtf or self._get("real_time_factor")
+        self._rtf = rtf
+        self._anchor()
         if self._timer is not None:
             self.destroy_timer(self._timer)
-        self._timer = self.create_timer(self.period / rtf, self._on_tick)
+        self._timer = self.create_timer(max(1e-3, min(0.01, self.sim.dt / rtf)), self._on_tick)
 
     def _on_tick(self) -> None:
         if self.paused:
             return
-        tau = self.torque.torque(self.model.time)
+        target = self._sim0 + (time.monotonic() - self._wall0) * self._rtf
         try:
-            self.model.advance(self.period, tau)
+            for due in self.sim.steps_until(target):
+                self._publish(due)
         except SimulationDiverged as err:
-            self.get_logger().error(f"simulation stopped: {err}")
-            self.paused = True
+            self._stop_diverged(err)
             return
-        self._publish()
+        lag = time.monotonic() - (self._wall0 + (self.sim.time - self._sim0) / self._rtf)
+        self.stats["max_step_lag_ms"] = max(self.stats["max_step_lag_ms"], 1e3 * lag)
+        if lag > 0.25:
+            self.stats["overruns"] += 1
+            self.get_logger().warn(
+                f"cannot keep up with real-time factor {self._rtf:g}: {lag:.2f} s behind at t={self.sim.time:.2f} s; "
+                "dropping the backlog",
+                throttle_duration_sec=5.0,
+            )
+            self._anchor()
+
+    def _stop_diverged(self, err: Exception) -> None:
+        self.get_logger().error(f"simulation stopped: {err}")
+        self.paused = True
 
     # --- messages ---------------------------------------------------------------------
     def _on_torque(self, msg: TorqueCommand) -> None:
-        reason = self.torque.command(msg.torque, self.model.time)
+        if self.lockstep:
+            if not math.isfinite(msg.torque):
+                self.torque.stats.refused_non_finite += 1
+                self.get_logger().warn(f"refused non-finite torque {msg.torque}; the period was not advanced")
+                return
+            if abs(msg.torque) > self.torque.limit:
+                self.torque.stats.clamped += 1
+            self.torque.stats.accepted += 1
+            self._lockstep_torque = msg.torque
+            self._advance_lockstep(msg.torque, 1)
+            return
+        reason = self.torque.command(msg.torque, self.sim.time)
         if reason is not None:
-            self.get_logger().warn(f"{reason} (refused so far: {self.torque.stats.refused_non_finite})")
+            self.get_logger().warn(
+                f"{reason} (refused so far: {self.torque.stats.refused_non_finite})", throttle_duration_sec=1.0
+            )
 
-    def _publish(self) -> None:
-        k = self.model.kinematics()
-        t = stamp(k.t)
-        msg = BodyKinematics()
-        msg.header.stamp = t
-        msg.header.frame_id = self.frame_id
-        msg.child_frame_id = self.child_frame_id
-        msg.x, msg.y, msg.heading = k.x, k.y, k.heading
-        msg.u, msg.v, msg.omega = k.u, k.v, k.omega
-        msg.link_names = list(k.link_names)
-        msg.link_angles = list(k.link_angles)
-        msg.link_rates = list(k.link_rates)
-        self.pub_kin.publish(msg)
+    def _advance_lockstep(self, torque: float, periods: int) -> bool:
+        if self.paused:
+            return False
+        try:
+            for due in self.sim.lockstep(torque, periods):
+                self._publish(due)
+        except SimulationDiverged as err:
+            self._stop_diverged(err)
+            return False
+        return True
 
-        odom = Odometry()
-        odom.header.stamp = t
-        odom.header.frame_id = self.frame_id
-        odom.child_frame_id = self.child_frame_id
-        odom.pose.pose.position.x, odom.pose.pose.position.y = k.x, k.y
-        odom.pose.pose.orientation.z = math.sin(0.5 * k.heading)
-        odom.pose.pose.orientation.w = math.cos(0.5 * k.heading)
-        odom.twist.twist.linear.x, odom.twist.twist.linear.y = k.u, k.v
-        odom.twist.twist.angular.z = k.omega
-        self.pub_odom.publish(odom)
-        self.pub_clock.publish(Clock(clock=t))
+    def _publish(self, due) -> None:
+        if not due:
+            return
+        sim, model = self.sim, self.sim.model
+        t = stamp(sim.time)
+        k = model.kinematics() if {"kinematics", "odom", "pose", "trail"} & set(due) else None
+        for topic in due:
+            if topic == "kinematics":
+                self.pubs[topic].publish(conv.body_kinematics(k, t, self.frame_id, self.child_frame_id))
+            elif topic == "odom":
+                self.pubs[topic].publish(conv.odometry(k, t, self.frame_id, self.child_frame_id))
+            elif topic == "pose":
+                self.pubs[topic].publish(conv.pose_stamped(k, t, self.frame_id))
+            elif topic == "joint_states":
+                self.pubs[topic].publish(
+                    conv.joint_state(model.joints(), sim.wheel_angle, sim.wheel_rate, sim.applied_torque, t)
+                )
+            elif topic == "lateral_line":
+                sample = model.lateral_line()
+                if sample is not None:
+                    rate = sim.rates.get("lateral_line", 0.0)
+                    self.pubs[topic].publish(conv.lateral_line(sample, t, self.child_frame_id, rate))
+            elif topic == "markers":
+                self.pubs[topic].publish(conv.markers(model.outlines(), model.vortices(), t, self.frame_id))
+            elif topic == "trail":
+                self.trail.header.stamp = t
+                self.trail.poses.append(conv.pose_stamped(k, t, self.frame_id))
+                del self.trail.poses[: -int(self._get("trail_length"))]
+                self.pubs[topic].publish(self.trail)
+            elif topic == "ground_truth":
+                self.pubs[topic].publish(conv.scenario_truth(model.truth(), self.scenario.name, self.seed, t))
+            elif topic == "clock":
+                self.pubs[topic].publish(Clock(clock=t))
+
+    def _publish_diagnostics(self) -> None:
+        """Health of the simulator once per wall second: lag, overruns, refused inputs."""
+        t = self.torque.stats
+        level = DiagnosticStatus.OK
+        message = "running"
+        if self.paused:
+            level, message = DiagnosticStatus.WARN, "paused"
+        if self.stats["overruns"]:
+            level, message = DiagnosticStatus.WARN, f"could not keep up {self.stats['overruns']} time(s)"
+        values = {
+            "scenario": self.scenario.name,
+            "time_mode": "lockstep" if self.lockstep else "realtime",
+            "sim_time": f"{self.sim.time:.6f}",
+            "steps": str(self.sim.steps),
+            "max_step_lag_ms": f"{self.stats['max_step_lag_ms']:.3f}",
+            "overruns": str(self.stats["overruns"]),
+            "torque_accepted": str(t.accepted),
+            "torque_refused_non_finite": str(t.refused_non_finite),
+            "torque_clamped": str(t.clamped),
+            "torque_timeouts": str(t.timeouts),
+            "refused_requests": str(self.stats["refused_requests"]),
+        }
+        status = DiagnosticStatus(
+            level=level, name=self.get_fully_qualified_name(), message=message, hardware_id="fish_sim"
+        )
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.pub_diag.publish(msg)
 
     # --- services ---------------------------------------------------------------------
+    def _refuse(self, response, message: str):
+        self.stats["refused_requests"] += 1
+        response.success = False
+        response.message = message
+        self.get_logger().warn(message)
+        return response
+
     def _on_reset(self, request, response):
-        scenario = request.scenario or self._text("scenario")
-        if scenario not in SCENARIOS:
-            response.success = False
-            response.message = f"unknown scenario {scenario!r}; choose one of {SCENARIOS}"
-            response.scenario = self._text("scenario")
-            return response
+        name = request.scenario or self.scenario.name
+        response.scenario = self.scenario.name
+        if name not in scenarios.names():
+            return self._refuse(
+                response, f"reset refused: unknown scenario {name!r}; choose one of {scenarios.names()}"
+            )
         try:
             overrides = yaml.safe_load(request.overrides_yaml) if request.overrides_yaml.strip() else {}
+            if overrides is None:
+                overrides = {}
             if not isinstance(overrides, dict):
                 raise ValueError(f"overrides_yaml must be a YAML mapping, got {type(overrides).__name__}")
-            if "preset" in overrides:
-                base = sleigh.preset(str(overrides.pop("preset")))
-                overrides = {**{f"sleigh.{n}": getattr(base, n) for n in SLEIGH_FIELDS}, **overrides}
-            unknown = sorted(set(overrides) - {f"sleigh.{n}" for n in SLEIGH_FIELDS})
-            if unknown:
-                raise ValueError(f"unknown override(s) {unknown}")
-            params = self._sleigh_params_from({k: float(v) for k, v in overrides.items()})
+            overrides = {str(k).removeprefix(name + "."): v for k, v in overrides.items()}
+            base = {**scenarios.get(name).defaults(), **scenarios.load_yaml_values(name)}
+            values = scenarios.get(name).validate({**base, **overrides})
+            seed = int(request.seed) if request.seed else self.seed
+            if seed > 2**31 - 1:
+                raise ValueError(f"seed must be at most {2**31 - 1}, got {seed}")
+            previous = (self.scenario.name, self.scenario_values, self.seed)
+            self._load(name, values, seed)
         except (ValueError, TypeError, yaml.YAMLError) as err:
-            response.success = False
-            response.message = f"reset refused: {err}"
-            response.scenario = scenario
-            return response
+            return self._refuse(response, f"reset refused: {err}")
         # Keep the declared parameters equal to what runs, so `get_parameters` tells the truth.
-        self.set_parameters([Parameter(f"sleigh.{n}", value=float(getattr(params, n))) for n in SLEIGH_FIELDS])
-        self.model = self._build_model(params)
-        self.torque.reset()
-        self._publish()
+        params = [Parameter("scenario", value=name), Parameter("seed", value=seed)]
+        params += [Parameter(f"{name}.{k}", value=v) for k, v in values.items()]
+        self._set_quietly(params)
         response.success = True
-        response.message = f"reset to {scenario} with {params}"
-        response.scenario = scenario
+        response.scenario = name
+        response.message = f"reset to {name} (seed {seed}) from {previous[0]}"
+        self.get_logger().info(response.message)
         return response
+
+    def _set_quietly(self, params) -> None:
+        # The on-set callback refuses scenario changes from outside; the reset itself may.
+        self.remove_on_set_parameters_callback(self._on_set_parameters)
+        try:
+            self.set_parameters(params)
+        finally:
+            self.add_on_set_parameters_callback(self._on_set_parameters)
 
     def _on_pause(self, request, response):
         self.paused = bool(request.data)
+        if not self.paused:
+            self._anchor()
         response.success = True
         response.message = "paused" if self.paused else "running"
+        return response
+
+    def _on_step(self, request, response):
+        response.time = stamp(self.sim.time)
+        if not self.lockstep:
+            return self._refuse(
+                response, "step refused: the simulator runs in realtime mode (time_mode=lockstep to step)"
+            )
+        if not 1 <= request.periods <= 100000:
+            return self._refuse(response, f"step refused: periods must be in [1, 100000], got {request.periods}")
+        ok = self._advance_lockstep(self._lockstep_torque, int(request.periods))
+        response.success = ok
+        response.message = "stepped" if ok else "step refused: the simulation is paused or stopped"
+        response.time = stamp(self.sim.time)
         return response
 
 
