@@ -110,7 +110,7 @@ def _lockstep_run(ros, scenario, periods, torques):
     for k in range(periods):
         n = len(got["kinematics"])
         sim._on_torque(_torque(float(torques[k % len(torques)])))
-        assert ros.spin_until(lambda: len(got["kinematics"]) > n, timeout=5.0)
+        assert ros.spin_until(lambda n=n: len(got["kinematics"]) > n, timeout=5.0)
     ros.spin_until(lambda: False, timeout=0.2)
     return sim, got
 
