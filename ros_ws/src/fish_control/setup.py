@@ -22,7 +22,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-
+            "pure_pursuit = fish_control.nodes.pure_pursuit:main",
+            "dpg_policy = fish_control.nodes.dpg_policy:main",
         ],
     },
 )

@@ -22,7 +22,8 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-
+            "wake_classifier = fish_sensing.nodes.wake_classifier:main",
+            "koopman_localizer = fish_sensing.nodes.koopman_localizer:main",
         ],
     },
 )
