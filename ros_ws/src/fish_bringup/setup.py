@@ -12,6 +12,8 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+        ("share/" + PACKAGE + "/config/params", glob("config/params/*.yaml")),
+        ("share/" + PACKAGE + "/launch", glob("launch/*.py")),
     ],
     package_data={"": ["*.yaml", "*.pt", "*.json"]},
     install_requires=["setuptools"],
@@ -23,6 +25,11 @@ setup(
     entry_points={
         "console_scripts": [
             "demo = fish_bringup.nodes.demo:main",
+            "bringup = fish_bringup.nodes.bringup:main",
+            "recorder = fish_bringup.nodes.recorder:main",
+            "player = fish_bringup.nodes.player:main",
+            "bag_recover = fish_bringup.bag_cli:recover_main",
+            "bag_info = fish_bringup.bag_cli:info_main",
         ],
     },
 )

@@ -1,7 +1,10 @@
-"""`make demo`: the sleigh simulator and the open-loop gait, 30 s of simulated time.
+"""`make demo`: bring up the demo graph (config/demo.yaml), record it, run 60 s of simulated time.
 
-Starts both nodes as processes (resolved like `ros2 run`), watches ``/fish/kinematics`` from
-here, then prints the mean speed and writes a trajectory PNG.
+Every node of the config runs as its own process, plus the recorder (all topics, sim time).
+The simulator starts paused; once the recorder and the controller are connected, the
+``/fish/pause`` service (data=false) starts the clock, so the controller starts at t = 0.
+At the end the run's key figures are computed from the bag alone and PNG plots are written
+beside it (trajectory; lateral-line pressures when the scenario publishes them).
 """
 
 from __future__ import annotations
@@ -11,115 +14,121 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile
+from rclpy.signals import SignalHandlerOptions
+from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
-from fish_bringup.process import NodeProcess
-from fish_msgs.msg import BodyKinematics
+from fish_bringup.bringup import Graph, GraphError
+from fish_bringup.graph_config import GraphConfigError, load_graph
+from fish_bringup.nodes.bringup import GraphProbe, recorder_spec
+from fish_bringup.reader import BagError
+from fish_bringup.run_summary import figures, load_run, plot_lateral_line, plot_trajectory
 
 
-def _plot(track: np.ndarray, path: Path) -> None:
-    import matplotlib
+def _call(probe: GraphProbe, client, data: bool, timeout: float = 5.0) -> bool:
+    future = client.call_async(SetBool.Request(data=data))
+    end = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < end:
+        rclpy.spin_once(probe.node, timeout_sec=0.05)
+    return future.done() and future.result().success
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    t, x, y, u, omega = track.T
-    fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4.5))
-    ax0.plot(x, y, "k-", lw=1.2)
-    ax0.plot(x[0], y[0], "go", label="start")
-    ax0.plot(x[-1], y[-1], "rs", label="end")
-    ax0.set(xlabel="x [m]", ylabel="y [m]", title="Sleigh trajectory (odom frame)")
-    ax0.axis("equal")
-    ax0.legend()
-    ax1.plot(u, omega, "b-", lw=0.8)
-    ax1.set(xlabel="u [m/s]", ylabel="ω [rad/s]", title="Reduced velocity space")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
+def run(args) -> int:
+    config = load_graph(args.config)
+    sim = config.node("simulator")
+    if args.real_time_factor is not None:
+        sim.parameters["real_time_factor"] = args.real_time_factor
+    run_dir = args.out / time.strftime("run_%Y%m%d-%H%M%S")
+    bag = run_dir / "bag"
+    rtf = float(sim.parameters.get("real_time_factor", 1.0))
+
+    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    probe = GraphProbe(name="demo_monitor")
+    sim_time = [0.0]
+
+    def on_clock(msg: Clock) -> None:
+        sim_time[0] = msg.clock.sec + msg.clock.nanosec * 1e-9
+
+    probe.node.create_subscription(Clock, "/clock", on_clock, QoSProfile(depth=10))
+    pause = probe.node.create_client(SetBool, "/fish/pause")
+    spin = lambda: rclpy.spin_once(probe.node, timeout_sec=0.05)  # noqa: E731
+    graph = Graph(config)
+    codes: dict[str, int] = {}
+    try:
+        graph.start()
+        graph.add(recorder_spec(bag, config.record.get("topics") or None, use_sim_time=True))
+        graph.wait_for_topics(probe.live_topics, timeout=60.0, step=spin)
+        graph.wait_until(
+            lambda: probe.subscribed_by("recorder", config.expect_topics) and pause.service_is_ready(),
+            30.0,
+            "recorder subscriptions and the pause service",
+            spin,
+        )
+        if not _call(probe, pause, False):
+            raise GraphError("the simulator refused to start (pause service)")
+        wall_limit = 60.0 + 3.0 * args.duration / rtf
+        graph.wait_until(
+            lambda: sim_time[0] >= args.duration, wall_limit, f"{args.duration:g} s of simulated time", spin
+        )
+        _call(probe, pause, True)  # hold the clock while the graph goes down
+        end = time.monotonic() + 0.5
+        while time.monotonic() < end:
+            spin()
+    except KeyboardInterrupt:
+        print("demo: interrupted", file=sys.stderr)
+        return 130
+    except GraphError as err:
+        print(f"demo: {err}", file=sys.stderr)
+        return 1
+    finally:
+        codes = graph.stop()
+        probe.destroy()
+        rclpy.try_shutdown()
+
+    try:
+        data = load_run(bag)
+        fig = figures(data)
+    except (BagError, ValueError) as err:
+        print(f"demo: cannot summarise the run: {err}", file=sys.stderr)
+        return 1
+    pngs = [plot_trajectory(data, run_dir / "trajectory.png")]
+    if data.pressure.size:
+        pngs.append(plot_lateral_line(data, run_dir / "lateral_line.png"))
+    lines = [
+        "demo summary",
+        f"  graph                {config.name} ({', '.join(n.name for n in config.nodes)}), real-time factor {rtf:g}",
+        f"  simulated time       {fig.sim_time:.1f} s",
+        f"  mean forward speed u {fig.mean_u:.4f} m/s (second half)",
+        f"  mean path speed      {fig.path_speed:.4f} m/s (second half)",
+        f"  distance travelled   {fig.distance:.3f} m; final pose x {fig.final_x:.3f} m, y {fig.final_y:.3f} m, "
+        f"heading {fig.final_heading:.3f} rad",
+        f"  torque (RMS)         {fig.torque_rms:.3f} N m",
+        "  messages per topic",
+        *(f"    {t:<24} {n:>7}" for t, n in sorted(data.counts.items())),
+        f"  node exit codes      {codes}",
+        f"  bag                  {bag}",
+        *(f"  plot                 {p}" for p in pngs),
+    ]
+    text = "\n".join(lines)
+    (run_dir / "summary.txt").write_text(text + "\n")
+    print(text)
+    return 0 if all(c == 0 for c in codes.values()) else 1
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--duration", type=float, default=30.0, help="simulated seconds to run")
-    parser.add_argument("--real-time-factor", type=float, default=10.0)
+    parser.add_argument("--config", default="demo", help="graph config (name in fish_bringup/config or a path)")
+    parser.add_argument("--duration", type=float, default=60.0, help="simulated seconds to run")
+    parser.add_argument("--real-time-factor", type=float, default=None, help="override the config's")
     parser.add_argument("--out", type=Path, default=Path("out/demo"))
     args = parser.parse_args(argv)
-
-    nodes = [
-        NodeProcess(
-            "simulator",
-            "fish_sim",
-            "simulator",
-            ["-p", f"real_time_factor:={args.real_time_factor}", "-p", "start_paused:=true"],
-        ),
-        # tau = cos t rather than sin t: from rest, sin t leaves a mean yaw rate that the weak
-        # rotational damping of the low-speed surrogate takes minutes to remove (the body
-        # circles); cos t starts the gait with zero mean yaw rate, so the mean path is straight.
-        NodeProcess(
-            "gait",
-            "fish_sim",
-            "gait",
-            ["-p", "use_sim_time:=true", "-p", "amplitude:=1.0", "-p", f"phase:={np.pi / 2}"],
-        ),
-    ]
-    rclpy.init()
-    node = rclpy.create_node("demo_monitor")
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    samples: list[tuple[float, ...]] = []
-
-    def on_kinematics(msg: BodyKinematics) -> None:
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-        samples.append((t, msg.x, msg.y, msg.u, msg.omega))
-
-    node.create_subscription(BodyKinematics, "/fish/kinematics", on_kinematics, qos_profile_sensor_data)
-    codes = {}
     try:
-        for n in nodes:
-            n.start()
-        # Start the clock only once the gait is connected, so the gait starts at t = 0.
-        pause = node.create_client(SetBool, "/fish/pause")
-        ready = time.monotonic() + 30.0
-        while not (pause.service_is_ready() and node.count_publishers("/fish/torque_cmd") > 0):
-            executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() > ready:
-                print("demo: the simulator or the gait did not come up within 30 s", file=sys.stderr)
-                return 1
-        future = pause.call_async(SetBool.Request(data=False))
-        executor.spin_until_future_complete(future, timeout_sec=5.0)
-        wall_limit = time.monotonic() + 60.0 + 2.0 * args.duration / args.real_time_factor
-        while not samples or samples[-1][0] < args.duration:
-            executor.spin_once(timeout_sec=0.05)
-            dead = [n.name for n in nodes if n.returncode is not None]
-            if dead or time.monotonic() > wall_limit:
-                print(f"demo: {'node(s) died: ' + ', '.join(dead) if dead else 'timed out'}", file=sys.stderr)
-                return 1
-    except KeyboardInterrupt:
-        return 130
-    finally:
-        for n in nodes:
-            codes[n.name] = n.stop()
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.try_shutdown()
-
-    track = np.array(samples)
-    half = track[:, 0] >= args.duration / 2  # after the start-up transient
-    dist = float(np.hypot(*(track[-1, 1:3] - track[half][0, 1:3])))
-    png = args.out / "trajectory.png"
-    _plot(track, png)
-    print("demo summary")
-    print(f"  simulated time       {track[-1, 0]:.1f} s ({len(track)} kinematics messages)")
-    print(f"  mean forward speed u {track[half, 3].mean():.4f} m/s (second half)")
-    print(f"  mean path speed      {dist / (track[-1, 0] - track[half][0, 0]):.4f} m/s (second half)")
-    print(f"  node exit codes      {codes}")
-    print(f"  trajectory plot      {png}")
-    return 0 if all(c == 0 for c in codes.values()) else 1
+        return run(args)
+    except GraphConfigError as err:
+        print(f"demo: {err}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -1,0 +1,21 @@
+# The demo graph of `make demo`: the best simulator and controller that exist.
+# Today: the Chaplygin-sleigh simulator and the open-loop gait. When the panel-method swimmer
+# and the controller land, change the simulator's parameters file and the controller node
+# here; the demo, the bring-up CLI and the launch file all read this file.
+name: demo
+description: sleigh simulator + open-loop gait, simulator started paused (the demo starts the clock)
+nodes:
+  - name: simulator
+    package: fish_sim
+    executable: simulator
+    parameters_file: pkg://fish_sim/config/sleigh.yaml   # the scenario file of fish_sim
+    parameters:
+      real_time_factor: 10.0
+      start_paused: true        # the demo calls /fish/pause (data=false) once the gait is connected
+  - name: gait
+    package: fish_sim
+    executable: gait
+    parameters_file: params/demo_gait.yaml
+expect_topics: [/fish/kinematics, /fish/odom, /fish/torque_cmd, /clock]
+record:
+  topics: []                    # every topic

@@ -1,0 +1,4 @@
+/fish/simulator:
+  ros__parameters:
+    scenario: obstacle
+    real_time_factor: 1.0

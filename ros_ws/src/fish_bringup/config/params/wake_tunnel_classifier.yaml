@@ -1,0 +1,3 @@
+/fish/wake_classifier:
+  ros__parameters:
+    use_sim_time: true
