@@ -1,0 +1,311 @@
+"""Lateral-line data of the obstacle problem (§5.2.1) and the sampling function S (§5.4).
+
+Each run simulates the ``obstacle`` scenario of fish_sim's registry (a plate upstream of a pinned
+foil at offset (b, d)) and records the lateral-line pressures at 40 Hz and the foil's angular
+velocity. Training positions lie on a 6 x 6 grid of 4 <= b <= 9, 0 <= d <= 1; 20 validation and 38
+test positions are drawn uniformly in the same region with a fixed seed. Runs are simulated in
+parallel, cached as .npz under ``out/`` (a file per run, named by a hash of everything that
+determines it) and seeded, so the same configuration always gives the same data.
+
+Only the registry API is used (``validate``, ``build``, ``step``, ``lateral_line``,
+``kinematics``), so any scenario with parameters b and d and a lateral line can stand in, e.g. a
+small synthetic one in the tests.
+
+    python -m fish_sensing.obstacle_dataset [--small] [--processes 2] [--cache out/datasets/obstacle]
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import multiprocessing
+import os
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+SPLITS = ("train", "val", "test")
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """What determines the dataset: scenario, positions, duration, sampling, seeds."""
+
+    scenario: str = "obstacle"
+    scenario_values: tuple[tuple[str, object], ...] = ()  # extra scenario parameters besides b, d
+    b_range: tuple[float, float] = (4.0, 9.0)  # [m]
+    d_range: tuple[float, float] = (0.0, 1.0)  # [m]
+    grid: int = 6  # training positions on a grid x grid lattice
+    n_val: int = 20
+    n_test: int = 38
+    duration: float = 50.0  # simulated time per run [s]
+    sample_rate: float = 40.0  # lateral-line sampling [Hz]
+    seed: int = 2023  # positions of the validation/test runs, and the seed of each run's model
+    cache_dir: str = "out/datasets/obstacle"
+
+    def __post_init__(self):
+        if self.grid < 1 or self.n_val < 0 or self.n_test < 0:
+            raise ValueError(f"grid must be >= 1 and n_val, n_test >= 0, got {self.grid}, {self.n_val}, {self.n_test}")
+        if not (self.duration > 0 and self.sample_rate > 0):
+            raise ValueError(f"duration and sample_rate must be positive, got {self.duration}, {self.sample_rate}")
+        for name in ("b_range", "d_range"):
+            lo, hi = getattr(self, name)
+            if not lo <= hi:
+                raise ValueError(f"{name} must be (lo, hi) with lo <= hi, got {(lo, hi)}")
+
+    @property
+    def n_samples(self) -> int:
+        return int(round(self.duration * self.sample_rate))
+
+
+def small_config(**changes) -> DatasetConfig:
+    """A configuration for tests: 2 x 2 training grid, 2 validation and 2 test runs of 30 s."""
+    return replace(DatasetConfig(grid=2, n_val=2, n_test=2, duration=30.0), **changes)
+
+
+@dataclass(frozen=True)
+class Run:
+    """One simulation: pressures (m, n) [Pa, absolute] at times t (m,) [s], foil rate omega (m,) [rad/s]."""
+
+    b: float
+    d: float
+    t: np.ndarray
+    pressure: np.ndarray
+    omega: np.ndarray
+    sensor_positions: np.ndarray  # (n, 2) body frame [m]
+    ambient: float  # [Pa]
+
+    @property
+    def gauge(self) -> np.ndarray:
+        """Pressures relative to the ambient pressure (m, n) [Pa]."""
+        return self.pressure - self.ambient
+
+
+@dataclass(frozen=True)
+class ObstacleDataset:
+    """The three sets of runs, T, V and E of eqs. 5.22-5.24."""
+
+    config: DatasetConfig
+    train: list[Run]
+    val: list[Run]
+    test: list[Run]
+
+    def split(self, name: str) -> list[Run]:
+        if name not in SPLITS:
+            raise ValueError(f"split must be one of {SPLITS}, got {name!r}")
+        return getattr(self, name)
+
+
+@dataclass(frozen=True)
+class Windows:
+    """Realisations of S: pressure windows (k, n, L) [Pa, gauge], targets b, d (k,), run and start index."""
+
+    pressure: np.ndarray
+    b: np.ndarray
+    d: np.ndarray
+    run: np.ndarray
+    start: np.ndarray
+
+    @property
+    def targets(self) -> np.ndarray:
+        return np.column_stack([self.b, self.d])
+
+    def __len__(self) -> int:
+        return len(self.b)
+
+
+def positions(config: DatasetConfig) -> dict[str, np.ndarray]:
+    """(b, d) of every run per split [m]: the training grid, uniform validation and test points."""
+    b_lo, b_hi = config.b_range
+    d_lo, d_hi = config.d_range
+    bb, dd = np.meshgrid(np.linspace(b_lo, b_hi, config.grid), np.linspace(d_lo, d_hi, config.grid), indexing="ij")
+    rng = np.random.default_rng(config.seed)
+    val = np.column_stack([rng.uniform(b_lo, b_hi, config.n_val), rng.uniform(d_lo, d_hi, config.n_val)])
+    test = np.column_stack([rng.uniform(b_lo, b_hi, config.n_test), rng.uniform(d_lo, d_hi, config.n_test)])
+    return {"train": np.column_stack([bb.ravel(), dd.ravel()]), "val": val, "test": test}
+
+
+def simulate(config: DatasetConfig, b: float, d: float, seed: int, progress=None) -> Run:
+    """Simulate one run of the scenario at (b, d) and sample its lateral line at config.sample_rate."""
+    from fish_sim import scenario as scenarios
+
+    sc = scenarios.get(config.scenario)
+    values = sc.validate({**dict(config.scenario_values), "b": float(b), "d": float(d)})
+    model = sc.build(values, int(seed))
+    per_sample = model.dt * config.sample_rate
+    steps = int(round(1.0 / per_sample))
+    if steps < 1 or abs(steps * per_sample - 1.0) > 1e-6:
+        raise ValueError(
+            f"scenario {config.scenario}: model step {model.dt} s does not divide the sampling period "
+            f"1/{config.sample_rate} s"
+        )
+    m = config.n_samples
+    first = model.lateral_line()
+    if first is None:
+        raise ValueError(f"scenario {config.scenario} has no lateral line")
+    pressure = np.empty((m, len(first.pressure)))
+    omega = np.empty(m)
+    t = np.empty(m)
+    for i in range(m):
+        for _ in range(steps):
+            model.step(0.0)
+        sample = model.lateral_line()
+        pressure[i] = sample.pressure
+        omega[i] = model.kinematics().omega
+        t[i] = model.time
+        if progress is not None:
+            progress(i + 1, m)
+    return Run(float(b), float(d), t, pressure, omega, np.asarray(first.positions, float), float(first.ambient))
+
+
+def run_key(config: DatasetConfig, b: float, d: float, seed: int) -> str:
+    """Hash of what determines one run (the cache file name)."""
+    what = {
+        "scenario": config.scenario,
+        "values": [list(kv) for kv in config.scenario_values],
+        "duration": config.duration,
+        "rate": config.sample_rate,
+        "b": round(float(b), 12),
+        "d": round(float(d), 12),
+        "seed": int(seed),
+    }
+    return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def _save(path: Path, run: Run) -> None:
+    tmp = path.with_suffix(".tmp.npz")
+    np.savez(
+        tmp,
+        b=run.b,
+        d=run.d,
+        t=run.t,
+        pressure=run.pressure,
+        omega=run.omega,
+        sensor_positions=run.sensor_positions,
+        ambient=run.ambient,
+    )
+    os.replace(tmp, path)  # atomic: an interrupted generation never leaves a half file
+
+
+def load_run(path: Path) -> Run:
+    with np.load(path) as f:
+        return Run(
+            float(f["b"]),
+            float(f["d"]),
+            f["t"],
+            f["pressure"],
+            f["omega"],
+            f["sensor_positions"],
+            float(f["ambient"]),
+        )
+
+
+def _job(args) -> str:
+    config, b, d, seed, path = args
+    path = Path(path)
+    if not path.is_file():
+        _save(path, simulate(config, b, d, seed))
+    return str(path)
+
+
+def run_seed(config: DatasetConfig, split: str, index: int) -> int:
+    """Seed of a run's model: fixed by the dataset seed, the split and the index."""
+    return int(np.random.SeedSequence([config.seed, SPLITS.index(split), index]).generate_state(1)[0] % (2**31 - 1))
+
+
+def generate(config: DatasetConfig, processes: int = 2, show_progress: bool = True) -> ObstacleDataset:
+    """Simulate the runs that are not cached yet (in parallel over processes) and load them all."""
+    cache = Path(config.cache_dir)
+    cache.mkdir(parents=True, exist_ok=True)
+    pos = positions(config)
+    jobs, where = [], {}
+    for split in SPLITS:
+        for i, (b, d) in enumerate(pos[split]):
+            seed = run_seed(config, split, i)
+            path = cache / f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
+            where[(split, i)] = path
+            if not path.is_file():
+                jobs.append((config, float(b), float(d), seed, str(path)))
+    if jobs:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(jobs), desc=f"{config.scenario} runs", disable=not show_progress, unit="run")
+        if processes > 1 and len(jobs) > 1:
+            # fork keeps scenarios registered by the parent (tests register synthetic ones).
+            ctx = multiprocessing.get_context("fork")
+            with ctx.Pool(min(processes, len(jobs))) as pool:
+                for _ in pool.imap_unordered(_job, jobs):
+                    bar.update()
+        else:
+            for job in jobs:
+                _job(job)
+                bar.update()
+        bar.close()
+    runs = {split: [load_run(where[(split, i)]) for i in range(len(pos[split]))] for split in SPLITS}
+    (cache / "config.json").write_text(json.dumps(asdict(config), indent=1))
+    return ObstacleDataset(config, runs["train"], runs["val"], runs["test"])
+
+
+@dataclass(frozen=True)
+class Sampler:
+    """The sampling function S of §5.4: windows of `length` samples starting in [t0, tf - length]."""
+
+    length: int = 150
+    t0: int = 400
+    tf: int = 1000
+    gauge: bool = True  # subtract each run's ambient pressure (the DMD sees the dynamic part)
+
+    def __post_init__(self):
+        if self.length < 2 or self.t0 < 0 or self.tf - self.length < self.t0:
+            raise ValueError(f"need length >= 2 and 0 <= t0 <= tf - length, got {self.length}, {self.t0}, {self.tf}")
+
+    def check(self, runs: list[Run]) -> None:
+        if not runs:
+            raise ValueError("no runs to sample from")
+        for r in runs:
+            if len(r.t) < self.tf:
+                raise ValueError(f"run at (b={r.b:.3f}, d={r.d:.3f}) has {len(r.t)} samples, S needs {self.tf}")
+
+    def window(self, run: Run, start: int) -> np.ndarray:
+        data = run.gauge if self.gauge else run.pressure
+        return data[start : start + self.length].T
+
+    def sample(self, runs: list[Run], count: int, rng: np.random.Generator) -> Windows:
+        """count realisations of S(runs): a uniform run, a uniform start j0 in [t0, tf - length]."""
+        self.check(runs)
+        k = rng.integers(0, len(runs), size=count)
+        j0 = rng.integers(self.t0, self.tf - self.length + 1, size=count)
+        pressure = np.stack([self.window(runs[i], j) for i, j in zip(k, j0)]) if count else np.empty((0, 0, 0))
+        return Windows(
+            pressure=pressure,
+            b=np.array([runs[i].b for i in k]),
+            d=np.array([runs[i].d for i in k]),
+            run=k,
+            start=j0,
+        )
+
+    def span(self, run: Run) -> np.ndarray:
+        """All data of a run inside [t0, tf) as (n, tf - t0): the 'entire simulation' of §5.4.3."""
+        data = run.gauge if self.gauge else run.pressure
+        return data[self.t0 : self.tf].T
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--small", action="store_true", help="the small test configuration")
+    parser.add_argument("--processes", type=int, default=2)
+    parser.add_argument("--cache", default=DatasetConfig.cache_dir)
+    parser.add_argument("--duration", type=float, default=None, help="simulated seconds per run")
+    args = parser.parse_args(argv)
+    config = small_config() if args.small else DatasetConfig()
+    config = replace(config, cache_dir=args.cache)
+    if args.duration is not None:
+        config = replace(config, duration=args.duration)
+    data = generate(config, processes=args.processes)
+    print(json.dumps({s: len(data.split(s)) for s in SPLITS} | {"cache": config.cache_dir}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""fish_sensing.obstacle_dataset on the SYNTHETIC stand-in scenario (test_obstacle_synthetic.py)."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from test_obstacle_synthetic import AMBIENT, register_synthetic
+
+from fish_sensing import obstacle_dataset as od
+
+
+def test_positions_of_the_full_configuration():
+    config = od.DatasetConfig()
+    pos = od.positions(config)
+    assert pos["train"].shape == (36, 2) and pos["val"].shape == (20, 2) and pos["test"].shape == (38, 2)
+    assert sorted(set(np.round(pos["train"][:, 0], 9))) == [4.0, 5.0, 6.0, 7.0, 8.0, 9.0]
+    assert sorted(set(np.round(pos["train"][:, 1], 9))) == [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
+    for split in ("val", "test"):
+        assert np.all((pos[split][:, 0] >= 4) & (pos[split][:, 0] <= 9))
+        assert np.all((pos[split][:, 1] >= 0) & (pos[split][:, 1] <= 1))
+    np.testing.assert_array_equal(od.positions(config)["test"], pos["test"])
+    assert not np.allclose(od.positions(replace(config, seed=7))["test"], pos["test"])
+
+
+def test_bad_configurations_are_refused():
+    with pytest.raises(ValueError, match="grid"):
+        od.DatasetConfig(grid=0)
+    with pytest.raises(ValueError, match="d_range"):
+        od.DatasetConfig(d_range=(1.0, 0.0))
+    with pytest.raises(ValueError, match="t0"):
+        od.Sampler(length=150, t0=900, tf=1000)
+
+
+@pytest.fixture(scope="module")
+def generated(tmp_path_factory):
+    name = register_synthetic()
+    config = od.small_config(scenario=name, cache_dir=str(tmp_path_factory.mktemp("obstacle")))
+    return config, od.generate(config, processes=2, show_progress=False)
+
+
+def test_generation_samples_the_lateral_line_at_40_hz(generated):
+    config, data = generated
+    assert (len(data.train), len(data.val), len(data.test)) == (4, 2, 2)
+    run = data.train[0]
+    assert run.pressure.shape == (1200, 10) and run.omega.shape == (1200,)
+    np.testing.assert_allclose(np.diff(run.t), 1 / 40, atol=1e-9)
+    np.testing.assert_allclose(run.t[-1], 30.0, atol=1e-9)
+    assert run.ambient == AMBIENT and run.sensor_positions.shape == (10, 2)
+    np.testing.assert_allclose(run.gauge, run.pressure - AMBIENT)
+    pos = od.positions(config)
+    np.testing.assert_allclose([(r.b, r.d) for r in data.test], pos["test"])
+
+
+def test_generation_is_cached_and_reproducible(generated, tmp_path, monkeypatch):
+    config, data = generated
+    # Cached: loading again simulates nothing.
+    monkeypatch.setattr(od, "simulate", lambda *a, **k: pytest.fail("cached run was simulated again"))
+    again = od.generate(config, processes=1, show_progress=False)
+    np.testing.assert_array_equal(again.val[1].pressure, data.val[1].pressure)
+    monkeypatch.undo()
+    # Seeded: a fresh cache, serially this time, gives bit-identical data.
+    fresh = od.generate(replace(config, cache_dir=str(tmp_path)), processes=1, show_progress=False)
+    for a, b in zip(data.train + data.test, fresh.train + fresh.test):
+        np.testing.assert_array_equal(a.pressure, b.pressure)
+        np.testing.assert_array_equal(a.omega, b.omega)
+    # Another seed, other noise.
+    other = od.generate(replace(config, cache_dir=str(tmp_path), seed=99, n_val=0, n_test=0), 1, False)
+    assert np.abs(other.train[0].pressure - data.train[0].pressure).max() > 0
+
+
+def test_a_model_step_that_does_not_divide_the_period_is_refused(generated):
+    config, _ = generated
+    with pytest.raises(ValueError, match="does not divide"):
+        od.simulate(replace(config, sample_rate=30.0), 5.0, 0.5, seed=1)
+
+
+def test_sampling_function_draws_windows_between_steps_400_and_1000(generated):
+    _, data = generated
+    s = od.Sampler()
+    w = s.sample(data.train, 500, np.random.default_rng(0))
+    assert w.pressure.shape == (500, 10, 150) and len(w) == 500
+    assert w.start.min() >= 400 and w.start.max() <= 850
+    assert len(set(w.run)) == 4 and w.start.min() < 450 and w.start.max() > 800  # uniform, whole range
+    k, j = w.run[3], w.start[3]
+    np.testing.assert_array_equal(w.pressure[3], data.train[k].gauge[j : j + 150].T)
+    np.testing.assert_array_equal(w.targets[3], [data.train[k].b, data.train[k].d])
+    again = s.sample(data.train, 500, np.random.default_rng(0))
+    np.testing.assert_array_equal(again.pressure, w.pressure)
+    assert s.span(data.train[0]).shape == (10, 600)
+    short = replace(data.train[0], t=data.train[0].t[:900])
+    with pytest.raises(ValueError, match="S needs 1000"):
+        s.sample([short], 3, np.random.default_rng(0))
