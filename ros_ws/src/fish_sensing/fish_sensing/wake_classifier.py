@@ -1,0 +1,328 @@
+"""The wake classifier of §4.3 and Fig. 4.4: a CNN per input with a dense softmax head, in torch.
+
+Each input branch (one per angular-velocity channel) is four rounds of a 1-D convolution of 5
+kernels of size 7 (stride 1, ReLU) and max pooling of 2; the branches' feature vectors are
+concatenated into a dense ReLU network of 200, 100, 100, 50 units, followed by softmax heads:
+three of 3 labels for (T, A, u_inf), or, in the separate St network, one over the St labels.
+The loss is the summed cross-entropy of eq. 4.4. Training follows §4.3: each iteration draws new
+random windows from the training part of every run, every few iterations the validation loss is
+measured and the best weights kept, and training stops when the validation loss exceeds 1.2 times
+its minimum; the best of K runs on a large validation draw is kept.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from fish_sensing.wake_dataset import LABEL_NAMES, CaseData, WindowSet
+
+PARAM_TASK = "params"  # heads T, A, u_inf
+ST_TASK = "st"  # one head over the St labels
+TASKS = (PARAM_TASK, ST_TASK)
+
+
+def task_heads(task: str) -> tuple[str, ...]:
+    """Names of the output heads of a task, each one of LABEL_NAMES."""
+    if task == PARAM_TASK:
+        return ("T", "A", "u_inf")
+    if task == ST_TASK:
+        return ("St",)
+    raise ValueError(f"task must be one of {TASKS}, got {task!r}")
+
+
+@dataclass(frozen=True)
+class NetSpec:
+    """What a network is: its inputs, its heads and their labels, the input scale [rad/s]."""
+
+    data_case: str
+    task: str
+    channels: tuple[str, ...]
+    heads: tuple[str, ...]
+    labels: tuple[tuple[float, ...], ...]  # label values of each head (s, deg, m/s, -)
+    scale: tuple[float, ...]  # per-input normalisation: windows are divided by it
+    window: int = 150
+    sample_rate: float = 30.0
+    kernels: int = 5
+    kernel_size: int = 7
+    n_conv: int = 4
+    dense: tuple[int, ...] = (200, 100, 100, 50)
+
+    @classmethod
+    def from_json(cls, text: str) -> NetSpec:
+        d = json.loads(text)
+        for k in ("channels", "heads", "scale", "dense"):
+            d[k] = tuple(d[k])
+        d["labels"] = tuple(tuple(v) for v in d["labels"])
+        return cls(**d)
+
+
+class _Branch(nn.Module):
+    """Four convolution + max-pool rounds on one input channel (Fig. 4.4)."""
+
+    def __init__(self, spec: NetSpec):
+        super().__init__()
+        layers, ch, n = [], 1, spec.window
+        for _ in range(spec.n_conv):
+            layers += [nn.Conv1d(ch, spec.kernels, spec.kernel_size), nn.ReLU(), nn.MaxPool1d(2)]
+            ch, n = spec.kernels, (n - spec.kernel_size + 1) // 2
+        if n < 1:
+            raise ValueError(f"window {spec.window} is too short for {spec.n_conv} convolutions of {spec.kernel_size}")
+        self.net = nn.Sequential(*layers, nn.Flatten())
+        self.features = ch * n
+
+    def forward(self, x):
+        return self.net(x)
+
+
+class WakeNet(nn.Module):
+    """The classifier of Fig. 4.4: returns the logits of each head (softmax is in the loss / predict)."""
+
+    def __init__(self, spec: NetSpec):
+        super().__init__()
+        self.spec = spec
+        self.register_buffer("scale", torch.tensor(spec.scale, dtype=torch.float32).view(1, -1, 1))
+        self.branches = nn.ModuleList(_Branch(spec) for _ in spec.channels)
+        layers, width = [], sum(b.features for b in self.branches)
+        for units in spec.dense:
+            layers += [nn.Linear(width, units), nn.ReLU()]
+            width = units
+        self.dense = nn.Sequential(*layers)
+        self.heads = nn.ModuleList(nn.Linear(width, len(lab)) for lab in spec.labels)
+
+    def forward(self, x: torch.Tensor) -> list[torch.Tensor]:
+        x = x / self.scale
+        feats = torch.cat([b(x[:, i : i + 1]) for i, b in enumerate(self.branches)], dim=1)
+        z = self.dense(feats)
+        return [h(z) for h in self.heads]
+
+
+def loss_fn(logits: list[torch.Tensor], targets: torch.Tensor) -> torch.Tensor:
+    """Cross-entropy of eq. 4.4 summed over the heads, averaged over the windows."""
+    return sum(nn.functional.cross_entropy(lg, targets[:, i]) for i, lg in enumerate(logits))
+
+
+def _targets(spec: NetSpec, labels: np.ndarray) -> torch.Tensor:
+    cols = [LABEL_NAMES.index(h) for h in spec.heads]
+    return torch.from_numpy(np.ascontiguousarray(labels[:, cols]))
+
+
+@torch.no_grad()
+def probabilities(net: WakeNet, x: np.ndarray, batch: int = 4096) -> list[np.ndarray]:
+    """Softmax probabilities of each head for windows x (m, n_inputs, window) [rad/s]."""
+    x = np.asarray(x, dtype=np.float32)
+    if x.ndim != 3 or x.shape[1:] != (len(net.spec.channels), net.spec.window):
+        raise ValueError(
+            f"windows must have shape (m, {len(net.spec.channels)}, {net.spec.window}), got {tuple(x.shape)}"
+        )
+    if not np.all(np.isfinite(x)):
+        raise ValueError("windows contain non-finite values")
+    net.eval()
+    outs = [[] for _ in net.spec.heads]
+    for i in range(0, len(x), batch):
+        for k, lg in enumerate(net(torch.from_numpy(x[i : i + batch]))):
+            outs[k].append(torch.softmax(lg, dim=1).numpy())
+    return [np.concatenate(o) if o else np.zeros((0, len(lab))) for o, lab in zip(outs, net.spec.labels)]
+
+
+@torch.no_grad()
+def evaluate(net: WakeNet, windows: WindowSet) -> dict[str, float]:
+    """Loss (eq. 4.4) and, per head, accuracy: the fraction of windows whose most probable label is right."""
+    net.eval()
+    x = torch.from_numpy(np.asarray(windows.x, dtype=np.float32))
+    logits = net(x)
+    out = {"loss": float(loss_fn(logits, _targets(net.spec, windows.labels)))}
+    for head, lg in zip(net.spec.heads, logits):
+        out[head] = float((lg.argmax(1).numpy() == windows.labels[:, LABEL_NAMES.index(head)]).mean())
+    return out
+
+
+def confusion(net: WakeNet, windows: WindowSet, head: str) -> np.ndarray:
+    """Row-normalised confusion matrix C[i, j]: fraction of label-i windows classified as j (§4.4)."""
+    k = net.spec.heads.index(head)
+    pred = probabilities(net, windows.x)[k].argmax(1)
+    true = windows.labels[:, LABEL_NAMES.index(head)]
+    n = len(net.spec.labels[k])
+    c = np.zeros((n, n))
+    np.add.at(c, (true, pred), 1.0)
+    return c / np.maximum(c.sum(1, keepdims=True), 1.0)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Training of §4.3. Window counts are per run (experiment)."""
+
+    train_per_run: int = 75  # new training windows drawn per run each iteration
+    val_per_run: int = 150  # validation windows per run for early stopping
+    val_every: int = 5  # iterations between validation checks
+    stop_factor: float = 1.2  # stop when the validation loss exceeds stop_factor x its minimum
+    max_iterations: int = 400
+    batch_size: int = 64
+    learning_rate: float = 1e-3
+    restarts: int = 5  # K: networks trained from random weights; the best is kept
+    select_windows: int = 60000  # total validation windows ranking the K networks
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.restarts < 1 or self.max_iterations < 1 or self.val_every < 1:
+            raise ValueError("restarts, max_iterations and val_every must be at least 1")
+        if self.stop_factor <= 1.0:
+            raise ValueError(f"stop_factor must exceed 1, got {self.stop_factor}")
+
+
+@dataclass
+class TrainResult:
+    """The kept network and what training saw: per restart its validation history and selection score."""
+
+    net: WakeNet
+    best_restart: int
+    restarts: list[dict] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def make_spec(data: CaseData, task: str, window: int | None = None) -> NetSpec:
+    heads = task_heads(task)
+    return NetSpec(
+        data_case=data.case.name,
+        task=task,
+        channels=data.case.channels,
+        heads=heads,
+        labels=tuple(tuple(float(v) for v in data.label_values[h]) for h in heads),
+        scale=tuple(float(s) for s in data.scale()),
+        window=window or data.length,
+    )
+
+
+def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tuple[WakeNet, dict]:
+    """One training from random weights with the early stopping of §4.3; returns the best weights."""
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    net = WakeNet(spec)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
+    best_loss, best_state, history = math.inf, None, []
+    for it in range(1, cfg.max_iterations + 1):
+        net.train()
+        w = data.draw("train", cfg.train_per_run, rng)
+        x, y = torch.from_numpy(w.x), _targets(spec, w.labels)
+        perm = torch.from_numpy(rng.permutation(len(x)))
+        for i in range(0, len(x), cfg.batch_size):
+            idx = perm[i : i + cfg.batch_size]
+            opt.zero_grad()
+            loss_fn(net(x[idx]), y[idx]).backward()
+            opt.step()
+        if it % cfg.val_every == 0:
+            val = evaluate(net, data.draw("validation", cfg.val_per_run, rng))["loss"]
+            history.append((it, val))
+            if val < best_loss:
+                best_loss, best_state = val, {k: v.clone() for k, v in net.state_dict().items()}
+            elif val > cfg.stop_factor * best_loss:
+                break
+    if best_state is not None:
+        net.load_state_dict(best_state)
+    return net, {"seed": seed, "iterations": it, "best_val_loss": best_loss, "history": history}
+
+
+def selection_score(scores: dict[str, float], heads: tuple[str, ...]) -> float:
+    """Mean accuracy over the heads: the measure of §4.4.2 that picks the 'best' network."""
+    return float(np.mean([scores[h] for h in heads]))
+
+
+def train_best_of_k(data: CaseData, task: str, cfg: TrainConfig = TrainConfig(), log=None) -> TrainResult:
+    """K networks from random weights (seeds derived from cfg.seed), the best on a large validation draw."""
+    t0 = time.perf_counter()
+    spec = make_spec(data, task)
+    per_run = max(1, cfg.select_windows // len(data.series))
+    select = data.draw("validation", per_run, np.random.default_rng([cfg.seed, 1]))
+    best, best_key, records = None, None, []
+    for k in range(cfg.restarts):
+        seed = int(np.random.SeedSequence([cfg.seed, 2, k]).generate_state(1)[0])
+        net, rec = train_once(data, spec, cfg, seed)
+        rec["selection"] = evaluate(net, select)
+        key = (selection_score(rec["selection"], spec.heads), -rec["selection"]["loss"])
+        records.append(rec)
+        if log is not None:
+            log(f"{spec.data_case}/{task} restart {k}: {rec['iterations']} iterations, selection {rec['selection']}")
+        if best_key is None or key > best_key:
+            best, best_key, best_k = net, key, k
+    return TrainResult(best, best_k, records, time.perf_counter() - t0)
+
+
+# --- files --------------------------------------------------------------------------------
+
+
+def model_filename(data_case: str, task: str) -> str:
+    return f"wake_{data_case}_{task}.pt"
+
+
+def save(net: WakeNet, path: Path) -> None:
+    """Weights and the NetSpec (as JSON text) in one torch file, loadable with weights_only=True."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"spec": json.dumps(asdict(net.spec)), "state": net.state_dict()}, path)
+
+
+def load(path: Path) -> WakeNet:
+    """A network saved by save(), in eval mode."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no wake classifier model at {path}")
+    blob = torch.load(path, map_location="cpu", weights_only=True)
+    net = WakeNet(NetSpec.from_json(blob["spec"]))
+    net.load_state_dict(blob["state"])
+    net.eval()
+    return net
+
+
+def shipped_model_dir() -> Path:
+    """The models folder of the package (fish_sensing/models)."""
+    return Path(__file__).resolve().parent / "models"
+
+
+@dataclass(frozen=True)
+class WakePrediction:
+    """Probabilities over each parameter's labels for one window, and the labels themselves."""
+
+    labels: dict[str, tuple[float, ...]]
+    probabilities: dict[str, np.ndarray]
+
+    def most_probable(self, name: str) -> float:
+        return float(self.labels[name][int(np.argmax(self.probabilities[name]))])
+
+
+class WakeClassifier:
+    """The (T, A, u_inf) network and the St network of one data case, used together."""
+
+    def __init__(self, params_net: WakeNet, st_net: WakeNet):
+        a, b = params_net.spec, st_net.spec
+        if a.task != PARAM_TASK or b.task != ST_TASK:
+            raise ValueError(f"need a {PARAM_TASK!r} and a {ST_TASK!r} network, got {a.task!r} and {b.task!r}")
+        if (a.data_case, a.channels, a.window) != (b.data_case, b.channels, b.window):
+            raise ValueError(f"the two networks disagree on data case, channels or window: {a} vs {b}")
+        self.params_net, self.st_net = params_net, st_net
+        self.data_case, self.channels, self.window = a.data_case, a.channels, a.window
+        self.sample_rate = a.sample_rate
+        self.labels = dict(zip(a.heads + b.heads, a.labels + b.labels))
+
+    @classmethod
+    def load(cls, data_case: str, model_dir: Path | None = None) -> WakeClassifier:
+        d = Path(model_dir) if model_dir else shipped_model_dir()
+        return cls(load(d / model_filename(data_case, PARAM_TASK)), load(d / model_filename(data_case, ST_TASK)))
+
+    def predict_batch(self, x: np.ndarray) -> dict[str, np.ndarray]:
+        """Probabilities (m, labels) of T, A, u_inf and St for windows x (m, n_inputs, window) [rad/s]."""
+        out = {}
+        for net in (self.params_net, self.st_net):
+            out.update(zip(net.spec.heads, probabilities(net, x)))
+        return out
+
+    def predict(self, window: np.ndarray) -> WakePrediction:
+        """One window (n_inputs, window) [rad/s]."""
+        p = self.predict_batch(np.asarray(window, dtype=np.float32)[None])
+        return WakePrediction(self.labels, {k: v[0] for k, v in p.items()})

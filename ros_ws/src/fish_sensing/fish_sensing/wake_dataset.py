@@ -1,0 +1,358 @@
+"""Wake-classification dataset of chapter 4, simulated with the ``wake_tunnel`` scenario of fish_sim.
+
+Every combination of the upstream foil's pitching amplitude A, period T, the tunnel speed u_inf
+(eq. 4.2) and the distance D, for each body case, is run through the scenario registry
+(``fish_sim.scenario.get(...).build(values, seed)``) and the body's angular velocities [rad/s]
+are sampled at 30 Hz for ``duration`` seconds after a ``transient``. Runs are simulated in
+parallel, cached one file per run under ``out/``, and seeded from the configuration seed and the
+run's parameters, so a run has the same data whichever subset of the grid is generated.
+
+The split of §4.3 is in time: the first 70 % of each run trains, the next 20 % tests and the last
+10 % validates; 5 s windows (150 samples) are drawn at random, overlapping, inside one part only.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+import multiprocessing
+import os
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fish_sensing import wake_cases
+from fish_sensing.wake_cases import DataCase
+
+AMPLITUDES_DEG = (20.0, 30.0, 40.0)  # A [deg], eq. 4.2
+PERIODS = (1.5, 2.0, 2.5)  # T [s]
+FLOW_SPEEDS = (0.08, 0.10, 0.12)  # u_inf [m/s]
+DISTANCES = (0.165, 0.30)  # D [m], §4.2
+BODY_CASES = ("pinned", "fixed", "head", "tail")
+SAMPLE_RATE = 30.0  # camera rate of §4.2 [Hz]
+WINDOW = 150  # 5 s at 30 Hz, §4.3
+LABEL_NAMES = ("T", "A", "u_inf", "St")
+PARTS = ("train", "test", "validation")
+SPLIT = (0.7, 0.2, 0.1)  # fractions of PARTS, in time order (§4.3)
+# L of eq. 4.3: the upstream foil (chord 7.24 cm) pitches about its centroid, which lies at
+# about 0.42 chord from the leading edge of a NACA 00xx section, so L = 0.58 c.
+LEVER_ARM = 0.58 * 0.0724  # [m]
+
+
+def strouhal(period: float, flow_speed: float, amplitude_deg: float, lever_arm: float = LEVER_ARM) -> float:
+    """St = 2 f L sin(theta_M) / u_inf with f = 1/T (eq. 4.3); theta_M the one-sided amplitude [deg]."""
+    if not (period > 0.0 and flow_speed > 0.0 and lever_arm > 0.0):
+        raise ValueError(f"period, flow_speed and lever_arm must be positive, got {period}, {flow_speed}, {lever_arm}")
+    return 2.0 / period * lever_arm * math.sin(math.radians(amplitude_deg)) / flow_speed
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One simulated run: the wake parameters, the body case and its seed."""
+
+    body_case: str
+    A_deg: float
+    T: float
+    u_inf: float
+    D: float
+    seed: int
+
+    @property
+    def key(self) -> str:
+        return f"{self.body_case}_A{self.A_deg:g}_T{self.T:g}_u{self.u_inf:g}_D{self.D:g}"
+
+
+@dataclass(frozen=True)
+class DatasetConfig:
+    """What to simulate. ``scenario_values`` are extra scenario parameters as (name, value) pairs."""
+
+    scenario: str = "wake_tunnel"
+    amplitudes_deg: tuple[float, ...] = AMPLITUDES_DEG
+    periods: tuple[float, ...] = PERIODS
+    flow_speeds: tuple[float, ...] = FLOW_SPEEDS
+    distances: tuple[float, ...] = DISTANCES
+    body_cases: tuple[str, ...] = BODY_CASES
+    duration: float = 180.0  # recorded after the transient [s] (§4.2 asks at least 3 min)
+    transient: float = 20.0  # simulated and discarded first [s]
+    sample_rate: float = SAMPLE_RATE
+    seed: int = 0
+    lever_arm: float = LEVER_ARM
+    scenario_values: tuple[tuple[str, object], ...] = field(default_factory=tuple)
+
+    def __post_init__(self):
+        for name in ("amplitudes_deg", "periods", "flow_speeds", "distances", "body_cases"):
+            if not getattr(self, name):
+                raise ValueError(f"DatasetConfig.{name} must not be empty")
+        for bc in self.body_cases:
+            wake_cases.channels_of(bc)  # raises for an unknown body case
+        if not (self.duration > 0.0 and self.transient >= 0.0 and self.sample_rate > 0.0):
+            raise ValueError(
+                f"duration > 0, transient >= 0 and sample_rate > 0 are required, got "
+                f"{self.duration}, {self.transient}, {self.sample_rate}"
+            )
+        if self.duration * self.sample_rate < WINDOW / min(SPLIT):
+            raise ValueError(
+                f"duration {self.duration} s gives fewer than {WINDOW} samples in the smallest split part; "
+                f"it must be at least {WINDOW / min(SPLIT) / self.sample_rate:.1f} s"
+            )
+
+    def runs(self) -> list[RunSpec]:
+        """Every combination of the grid, each with its own seed."""
+        out = []
+        for bc, a, t, u, d in itertools.product(
+            self.body_cases, self.amplitudes_deg, self.periods, self.flow_speeds, self.distances
+        ):
+            key = RunSpec(bc, a, t, u, d, 0).key
+            digest = hashlib.sha256(f"{self.seed}:{key}".encode()).digest()
+            out.append(RunSpec(bc, float(a), float(t), float(u), float(d), int.from_bytes(digest[:4], "little")))
+        return out
+
+    def digest(self) -> str:
+        """Cache key of everything that changes a run's data (the grid itself does not)."""
+        d = asdict(self)
+        for name in ("amplitudes_deg", "periods", "flow_speeds", "distances", "body_cases", "lever_arm"):
+            d.pop(name)
+        return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
+
+
+def small_config(scenario: str = "wake_tunnel", **changes) -> DatasetConfig:
+    """A small grid for tests: two values of each parameter, one distance, pinned assembly, 60 s."""
+    values = dict(
+        scenario=scenario,
+        amplitudes_deg=AMPLITUDES_DEG[::2],
+        periods=PERIODS[::2],
+        flow_speeds=FLOW_SPEEDS[::2],
+        distances=DISTANCES[:1],
+        body_cases=("pinned",),
+        duration=60.0,
+        transient=2.0,
+    )
+    values.update(changes)
+    return DatasetConfig(**values)
+
+
+@dataclass(frozen=True)
+class WakeRun:
+    """Angular velocities of one run sampled at the configuration's rate.
+
+    t: (n,) sample times [s] from the start of the simulation; rates: (n, len(channels)) [rad/s].
+    """
+
+    spec: RunSpec
+    t: np.ndarray
+    rates: np.ndarray
+    channels: tuple[str, ...]
+
+
+def _channel_rates(kin, body_case: str) -> tuple[float, ...]:
+    """The run's channels (wake_cases.channels_of) from a fish_sim Kinematics sample."""
+    if body_case != "pinned":
+        return (kin.omega,)
+    if len(kin.link_rates) < 2:
+        raise ValueError("the pinned assembly must report link_rates for head and tail")
+    names = tuple(kin.link_names)
+    if "head" in names and "tail" in names:
+        return (kin.link_rates[names.index("head")], kin.link_rates[names.index("tail")])
+    return (kin.link_rates[0], kin.link_rates[1])  # head first, as BodyKinematics orders links
+
+
+def simulate_run(spec: RunSpec, config: DatasetConfig) -> WakeRun:
+    """Simulate one run and sample its angular velocities on the grid transient + k / sample_rate."""
+    from fish_sim import scenario as scenarios
+
+    sc = scenarios.get(config.scenario)
+    values = {"A_deg": spec.A_deg, "T": spec.T, "u_inf": spec.u_inf, "D": spec.D, "body_case": spec.body_case}
+    values.update(dict(config.scenario_values))
+    model = sc.build(sc.validate(values), spec.seed)
+    n = int(round(config.duration * config.sample_rate))
+    grid = config.transient + np.arange(n) / config.sample_rate
+    # Record every step around the grid and interpolate: exact when the step divides the
+    # sampling period, and still correct when it does not.
+    times, rates = [], []
+    while model.time < config.transient - model.dt:
+        model.step(0.0)
+    while True:
+        k = model.kinematics()
+        times.append(k.t)
+        rates.append(_channel_rates(k, spec.body_case))
+        if k.t >= grid[-1] - 1e-9:
+            break
+        model.step(0.0)
+    times = np.asarray(times)
+    rates = np.asarray(rates, dtype=float)
+    sampled = np.column_stack([np.interp(grid, times, rates[:, c]) for c in range(rates.shape[1])])
+    if not np.all(np.isfinite(sampled)):
+        raise FloatingPointError(f"run {spec.key}: non-finite angular velocity")
+    return WakeRun(spec, grid, sampled, wake_cases.channels_of(spec.body_case))
+
+
+def _cache_path(cache_dir: Path, spec: RunSpec) -> Path:
+    return cache_dir / f"{spec.key}_s{spec.seed}.npz"
+
+
+def _load_run(path: Path, spec: RunSpec) -> WakeRun:
+    with np.load(path) as f:
+        return WakeRun(spec, f["t"], f["rates"], tuple(str(c) for c in f["channels"]))
+
+
+def _simulate_and_cache(job):
+    spec, config, cache_dir = job
+    path = _cache_path(cache_dir, spec)
+    run = simulate_run(spec, config)
+    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+    np.savez(tmp, t=run.t, rates=run.rates, channels=np.array(run.channels))
+    os.replace(tmp, path)  # atomic: a killed generation never leaves a half-written run
+    return spec
+
+
+def default_cache_root() -> Path:
+    """out/wake_dataset of the repository (git-ignored), or $FISH_OUT/wake_dataset."""
+    root = os.environ.get("FISH_OUT")
+    if root:
+        return Path(root) / "wake_dataset"
+    return Path(__file__).resolve().parents[4] / "out" / "wake_dataset"
+
+
+@dataclass
+class WakeDataset:
+    """All runs of a configuration, with the labels of each run (indices into the label sets)."""
+
+    config: DatasetConfig
+    runs: list[WakeRun]
+
+    def __post_init__(self):
+        self.strouhal_combos, self.strouhal_values = strouhal_classes(self.config)
+
+    @property
+    def label_values(self) -> dict[str, tuple[float, ...]]:
+        c = self.config
+        return {"T": c.periods, "A": c.amplitudes_deg, "u_inf": c.flow_speeds, "St": self.strouhal_values}
+
+    def labels(self, spec: RunSpec) -> tuple[int, int, int, int]:
+        """Indices of (T, A, u_inf, St) for a run."""
+        c = self.config
+        combo = (spec.A_deg, spec.T, spec.u_inf)
+        return (
+            c.periods.index(spec.T),
+            c.amplitudes_deg.index(spec.A_deg),
+            c.flow_speeds.index(spec.u_inf),
+            self.strouhal_combos.index(combo),
+        )
+
+    def runs_of(self, body_case: str) -> list[WakeRun]:
+        return [r for r in self.runs if r.spec.body_case == body_case]
+
+
+def strouhal_classes(config: DatasetConfig) -> tuple[tuple[tuple[float, float, float], ...], tuple[float, ...]]:
+    """The St labels: one per (A, T, u_inf) combination (D does not change St, §4.4.2), sorted by St.
+
+    theta_M of eq. 4.3 is the nominal one-sided amplitude A: the square wave of §4.2 holds A
+    between its rate-limited transitions, and the scenario's amplitude jitter has zero mean.
+    Two combinations can share a value (T u_inf equal); they stay separate labels.
+    """
+    combos = list(itertools.product(config.amplitudes_deg, config.periods, config.flow_speeds))
+    st = [strouhal(t, u, a, config.lever_arm) for a, t, u in combos]
+    order = sorted(range(len(combos)), key=lambda i: (st[i], combos[i]))
+    return tuple(combos[i] for i in order), tuple(st[i] for i in order)
+
+
+def generate(
+    config: DatasetConfig,
+    cache_dir: Path | None = None,
+    processes: int = 2,
+    progress: bool = True,
+) -> WakeDataset:
+    """Simulate (or load from the cache) every run of config; ``processes`` workers in parallel."""
+    cache_dir = Path(cache_dir or default_cache_root()) / f"{config.scenario}_{config.digest()}"
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    (cache_dir / "config.json").write_text(json.dumps(asdict(config), indent=1, default=str))
+    specs = config.runs()
+    todo = [s for s in specs if not _cache_path(cache_dir, s).is_file()]
+    if todo:
+        jobs = [(s, config, cache_dir) for s in todo]
+        bar = None
+        if progress:
+            from tqdm import tqdm
+
+            bar = tqdm(total=len(todo), desc=f"{config.scenario} runs", unit="run")
+        if processes <= 1 or len(todo) == 1:
+            for job in jobs:
+                _simulate_and_cache(job)
+                if bar is not None:
+                    bar.update()
+        else:
+            # fork: the workers inherit the scenario registry (and any scenario a caller registered).
+            ctx = multiprocessing.get_context("fork")
+            with ctx.Pool(min(processes, len(todo))) as pool:
+                for _ in pool.imap_unordered(_simulate_and_cache, jobs):
+                    if bar is not None:
+                        bar.update()
+        if bar is not None:
+            bar.close()
+    return WakeDataset(config, [_load_run(_cache_path(cache_dir, s), s) for s in specs])
+
+
+# --- the time split and the windows of §4.3 ----------------------------------------------
+
+
+def split_bounds(n: int, fractions: Sequence[float] = SPLIT) -> dict[str, tuple[int, int]]:
+    """Sample ranges [start, stop) of PARTS in time order: train, test, validation (§4.3)."""
+    if len(fractions) != len(PARTS) or any(f <= 0.0 for f in fractions) or abs(sum(fractions) - 1.0) > 1e-9:
+        raise ValueError(f"fractions must be {len(PARTS)} positive numbers summing to 1, got {tuple(fractions)}")
+    edges = np.round(np.cumsum((0.0,) + tuple(fractions)) * n).astype(int)
+    return {p: (int(edges[i]), int(edges[i + 1])) for i, p in enumerate(PARTS)}
+
+
+@dataclass(frozen=True)
+class WindowSet:
+    """Windows x (m, n_inputs, length) [rad/s], labels (m, 4) of LABEL_NAMES, and the run of each."""
+
+    x: np.ndarray
+    labels: np.ndarray
+    run: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.x)
+
+
+class CaseData:
+    """The runs of one data case, split in time, from which windows are drawn."""
+
+    def __init__(self, dataset: WakeDataset, case: DataCase, length: int = WINDOW, fractions=SPLIT):
+        runs = dataset.runs_of(case.body_case)
+        if not runs:
+            raise ValueError(f"the dataset has no runs of body case {case.body_case!r} (data case {case.name})")
+        self.case, self.length = case, length
+        self.label_values = dataset.label_values
+        self.series = [case.select(r.channels, r.rates).astype(np.float32) for r in runs]
+        self.labels = np.array([dataset.labels(r.spec) for r in runs], dtype=np.int64)
+        self.specs = [r.spec for r in runs]
+        self.bounds = [split_bounds(len(s), fractions) for s in self.series]
+        for spec, b in zip(self.specs, self.bounds):
+            short = [p for p, (lo, hi) in b.items() if hi - lo < length]
+            if short:
+                raise ValueError(f"run {spec.key}: split parts {short} are shorter than a window of {length}")
+
+    def draw(self, part: str, per_run: int, rng: np.random.Generator) -> WindowSet:
+        """per_run windows from each run, started uniformly at random inside the part (overlap allowed)."""
+        if part not in PARTS:
+            raise ValueError(f"part must be one of {PARTS}, got {part!r}")
+        xs, ys, rs = [], [], []
+        offsets = np.arange(self.length)
+        for i, (s, b) in enumerate(zip(self.series, self.bounds)):
+            lo, hi = b[part]
+            starts = rng.integers(lo, hi - self.length + 1, size=per_run)
+            xs.append(s[starts[:, None] + offsets].transpose(0, 2, 1))
+            ys.append(np.repeat(self.labels[i][None], per_run, axis=0))
+            rs.append(np.full(per_run, i))
+        return WindowSet(np.concatenate(xs), np.concatenate(ys), np.concatenate(rs))
+
+    def scale(self) -> np.ndarray:
+        """Standard deviation of each input over the training parts [rad/s] (the input normalisation)."""
+        parts = [s[b["train"][0] : b["train"][1]] for s, b in zip(self.series, self.bounds)]
+        sd = np.concatenate(parts).std(axis=0)
+        return np.where(sd > 0.0, sd, 1.0).astype(np.float32)

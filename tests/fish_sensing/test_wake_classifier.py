@@ -1,0 +1,148 @@
+"""The CNN of Fig. 4.4, the loss of eq. 4.4 and the training of §4.3, on synthetic data."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from test_wake_synthetic import register
+
+from fish_sensing import wake_cases, wake_classifier, wake_dataset
+from fish_sensing.wake_classifier import NetSpec, TrainConfig, WakeClassifier, WakeNet
+from fish_sensing.wake_dataset import CaseData, small_config
+
+torch.set_num_threads(1)
+TINY = TrainConfig(
+    train_per_run=100, val_per_run=20, val_every=2, max_iterations=16, batch_size=32, restarts=2, select_windows=400
+)
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    ds = wake_dataset.generate(
+        small_config(register(), duration=60.0), tmp_path_factory.mktemp("wake"), processes=1, progress=False
+    )
+    return {name: CaseData(ds, wake_cases.get(name)) for name in ("head", "head_and_tail")}
+
+
+def spec(n_inputs=1, labels=((1.5, 2.0, 2.5), (20.0, 30.0, 40.0), (0.08, 0.1, 0.12))):
+    heads = ("T", "A", "u_inf")[: len(labels)] if len(labels) == 3 else ("St",)
+    return NetSpec(
+        data_case="head_and_tail" if n_inputs == 2 else "head",
+        task="params" if len(labels) == 3 else "st",
+        channels=("head", "tail")[:n_inputs],
+        heads=heads,
+        labels=labels,
+        scale=(1.0,) * n_inputs,
+    )
+
+
+def test_architecture_of_fig_4_4():
+    net = WakeNet(spec(2))
+    convs = [m for m in net.modules() if isinstance(m, torch.nn.Conv1d)]
+    assert len(convs) == 8  # four per branch, two branches with their own weights
+    assert all(c.out_channels == 5 and c.kernel_size == (7,) and c.stride == (1,) for c in convs)
+    assert convs[0].weight.data_ptr() != convs[4].weight.data_ptr()
+    dense = [m.out_features for m in net.dense if isinstance(m, torch.nn.Linear)]
+    assert dense == [200, 100, 100, 50]
+    # 150 -> (150-6)//2=72 -> 33 -> 13 -> 3 samples of 5 kernels per branch
+    assert net.dense[0].in_features == 2 * 5 * 3
+    out = net(torch.randn(4, 2, 150))
+    assert [o.shape for o in out] == [(4, 3)] * 3
+    st = WakeNet(spec(1, labels=(tuple(np.linspace(0.1, 0.6, 27)),)))
+    assert [o.shape for o in st(torch.randn(2, 1, 150))] == [(2, 27)]
+
+
+def test_loss_is_the_summed_cross_entropy_of_eq_4_4():
+    logits = [torch.randn(6, 3) for _ in range(3)]
+    targets = torch.randint(0, 3, (6, 3))
+    manual = 0.0
+    for k, lg in enumerate(logits):
+        p = torch.softmax(lg, 1)
+        manual += -torch.log(p[torch.arange(6), targets[:, k]]).mean()
+    assert float(wake_classifier.loss_fn(logits, targets)) == pytest.approx(float(manual), rel=1e-5)
+
+
+def test_probabilities_sum_to_one_and_bad_windows_are_refused():
+    net = WakeNet(spec(1))
+    p = wake_classifier.probabilities(net, np.random.default_rng(0).normal(size=(5, 1, 150)))
+    for q in p:
+        np.testing.assert_allclose(q.sum(1), 1.0, rtol=1e-6)
+    with pytest.raises(ValueError, match="shape"):
+        wake_classifier.probabilities(net, np.zeros((5, 2, 150)))
+    x = np.zeros((1, 1, 150))
+    x[0, 0, 3] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        wake_classifier.probabilities(net, x)
+
+
+def test_early_stopping_keeps_the_best_and_stops_past_1_2_of_the_minimum(data, monkeypatch):
+    losses = iter([5.0, 3.0, 2.0, 2.3, 2.39, 2.41, 1.0, 0.5])
+    kept = {}
+    real_evaluate = wake_classifier.evaluate
+
+    def scripted(net, windows):
+        loss = next(losses)
+        kept[loss] = {k: v.clone() for k, v in net.state_dict().items()}
+        return {"loss": loss}
+
+    monkeypatch.setattr(wake_classifier, "evaluate", scripted)
+    d = data["head"]
+    cfg = TrainConfig(train_per_run=5, val_per_run=2, val_every=1, max_iterations=50)
+    net, rec = wake_classifier.train_once(d, wake_classifier.make_spec(d, "params"), cfg, seed=1)
+    assert rec["iterations"] == 6  # 2.41 > 1.2 * 2.0 stops it
+    assert rec["best_val_loss"] == 2.0
+    for k, v in net.state_dict().items():
+        assert torch.equal(v, kept[2.0][k])
+    monkeypatch.setattr(wake_classifier, "evaluate", real_evaluate)
+
+
+def test_training_learns_the_synthetic_wake_and_is_seeded(data):
+    d = data["head_and_tail"]
+    res = wake_classifier.train_best_of_k(d, "params", TINY)
+    assert len(res.restarts) == 2 and res.best_restart in (0, 1)
+    test = d.draw("test", 50, np.random.default_rng(7))
+    acc = wake_classifier.evaluate(res.net, test)
+    assert acc["T"] > 0.9 and acc["A"] > 0.6 and acc["u_inf"] > 0.6
+    # the kept network is the one with the best selection score
+    scores = [wake_classifier.selection_score(r["selection"], res.net.spec.heads) for r in res.restarts]
+    assert scores[res.best_restart] == max(scores)
+
+
+def test_same_seed_same_weights(data):
+    d = data["head"]
+    cfg = TrainConfig(train_per_run=10, val_per_run=5, val_every=1, max_iterations=3)
+    spec = wake_classifier.make_spec(d, "st")
+    a, _ = wake_classifier.train_once(d, spec, cfg, seed=11)
+    b, _ = wake_classifier.train_once(d, spec, cfg, seed=11)
+    c, _ = wake_classifier.train_once(d, spec, cfg, seed=12)
+    for x, y in zip(a.state_dict().values(), b.state_dict().values()):
+        assert torch.equal(x, y)
+    assert not torch.equal(next(iter(a.parameters())), next(iter(c.parameters())))
+
+
+def test_confusion_rows_are_fractions(data):
+    d = data["head"]
+    net = WakeNet(wake_classifier.make_spec(d, "st"))
+    c = wake_classifier.confusion(net, d.draw("test", 10, np.random.default_rng(0)), "St")
+    assert c.shape == (8, 8)
+    np.testing.assert_allclose(c.sum(1), 1.0)
+
+
+def test_save_load_and_the_two_network_classifier(data, tmp_path):
+    d = data["head_and_tail"]
+    nets = {t: WakeNet(wake_classifier.make_spec(d, t)) for t in wake_classifier.TASKS}
+    for t, net in nets.items():
+        wake_classifier.save(net, tmp_path / wake_classifier.model_filename("head_and_tail", t))
+    clf = WakeClassifier.load("head_and_tail", tmp_path)
+    x = d.draw("test", 2, np.random.default_rng(1)).x
+    p = clf.predict_batch(x)
+    assert set(p) == {"T", "A", "u_inf", "St"}
+    np.testing.assert_allclose(p["St"], wake_classifier.probabilities(nets["st"], x)[0], rtol=1e-6)
+    one = clf.predict(x[0])
+    assert one.most_probable("T") in d.label_values["T"]
+    assert clf.labels["St"] == tuple(d.label_values["St"])
+    with pytest.raises(FileNotFoundError, match="no wake classifier model"):
+        WakeClassifier.load("tail", tmp_path)
+    with pytest.raises(ValueError, match="need a"):
+        WakeClassifier(nets["st"], nets["params"])
