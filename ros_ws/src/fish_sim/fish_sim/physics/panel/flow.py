@@ -1,0 +1,526 @@
+"""Unsteady Hess-Smith / Basu-Hancock vortex panel solver for several bodies in a free stream (§2.3.2).
+
+Each body is a closed polygon of source panels of strength sigma_i; a lifting body also carries one
+uniform vortex density gamma over all its panels (bound circulation Gamma_b = gamma * perimeter).  The
+Neumann condition (u - v_body) . n = 0 holds at every panel midpoint.  Each lifting body sheds from its
+trailing edge: during a step the shed vorticity is a straight vortex panel leaving the trailing edge
+along the local relative flow, of length |w_TE| dt, with circulation -(Gamma_b(t+dt) - Gamma_b(t))
+(Kelvin's theorem).  The Kutta condition is equal pressure on the two trailing-edge panels, from the
+unsteady Bernoulli equation written at body-fixed points,
+
+    p / rho = C - d(phi)/dt|_body - |w|^2 / 2 + |v_b|^2 / 2 - v_b . U_inf,                      (1)
+
+with phi the path integral of the tangential disturbance velocity along the surface and its time
+derivative a backward difference over the step; it is quadratic in gamma and solved by Newton's
+method.  At the start of the next step the shed panel becomes a regularised vortex blob at its centre.
+Blobs move with the local velocity (forward Euler); the oldest far-wake blobs are merged in pairs (same
+sign preferred) at their circulation-weighted centre, which conserves total circulation and, for pairs
+of one sign, the first moment, so the number of blobs stays at most ``max_vortices`` per lifting body.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from .errors import SimulationDiverged, finite, nonnegative, positive
+from .geometry import Outline, rotation
+from .influence import blob_velocity, panel_influence, panel_normal_tangential, panel_velocity
+from .kirchhoff import BodyOperators, body_operators, path_potential
+
+
+@dataclass
+class Kinematics:
+    """Rigid-body kinematics: world pose (x, y, theta) and body-frame velocity (u, v, omega)."""
+
+    pose: np.ndarray
+    velocity: np.ndarray
+
+    def __post_init__(self):
+        self.pose = finite("pose", self.pose).reshape(3)
+        self.velocity = finite("velocity", self.velocity).reshape(3)
+
+
+@dataclass
+class Surface:
+    """Solved surface quantities of one body at one instant (world frame, SI units)."""
+
+    mid: np.ndarray  # (N, 2) panel midpoints
+    normal: np.ndarray  # (N, 2) outward normals
+    tangent: np.ndarray  # (N, 2)
+    length: np.ndarray  # (N,)
+    sigma: np.ndarray  # (N,) source densities (m/s)
+    gamma: float  # uniform vortex density (m/s)
+    w_t: np.ndarray  # (N,) tangential flow velocity relative to the body (m/s)
+    v_body: np.ndarray  # (N, 2) body velocity at the midpoints
+    phi: np.ndarray  # (N,) surface disturbance potential, path integral from panel 0 (m^2/s)
+
+
+@dataclass
+class Wake:
+    """Free vortex blobs: positions (M, 2) in m, circulations (M,) in m^2/s, the shedding body, birth step."""
+
+    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    gammas: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    source: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    birth: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+
+    def __len__(self):
+        return len(self.gammas)
+
+    def append(self, pos, gam, src, birth):
+        self.positions = np.vstack([self.positions, np.atleast_2d(pos)])
+        self.gammas = np.concatenate([self.gammas, np.atleast_1d(gam)])
+        self.source = np.concatenate([self.source, np.atleast_1d(src).astype(int)])
+        self.birth = np.concatenate([self.birth, np.atleast_1d(birth).astype(int)])
+
+    def keep(self, mask):
+        self.positions = self.positions[mask]
+        self.gammas = self.gammas[mask]
+        self.source = self.source[mask]
+        self.birth = self.birth[mask]
+
+
+@dataclass
+class FlowParams:
+    """Fluid and wake parameters: density (kg/m^3), free stream (m/s), blob core radius (m), wake bounds."""
+
+    density: float = 1.0
+    free_stream: tuple = (0.0, 0.0)
+    blob_radius: float = 0.02
+    max_vortices: int = 200
+    merge_distance: float = 2.0  # blobs closer than this (m) to a body are never merged
+    max_substeps: int = 16
+    reflect_depth: float = 0.05  # blobs found this far (m) inside a body are a blow-up, shallower ones reflected
+    kutta_tol: float = 1e-10
+    kutta_iterations: int = 20
+
+    def __post_init__(self):
+        self.density = positive("density", self.density)
+        self.free_stream = tuple(finite("free_stream", self.free_stream).reshape(2))
+        self.blob_radius = positive("blob_radius", self.blob_radius)
+        if int(self.max_vortices) < 2:
+            raise ValueError(f"max_vortices must be >= 2, got {self.max_vortices}")
+        self.merge_distance = nonnegative("merge_distance", self.merge_distance)
+        self.reflect_depth = nonnegative("reflect_depth", self.reflect_depth)
+
+
+class FlowBody:
+    """A panelled body in the flow: outline, constant body-frame operators and whether it sheds."""
+
+    def __init__(self, outline: Outline, shedding: bool | None = None, circulation: float = 0.0):
+        self.outline = outline
+        self.ops: BodyOperators = body_operators(outline)
+        self.lifting = bool(outline.lifting)
+        self.shedding = self.lifting if shedding is None else bool(shedding) and self.lifting
+        self.circulation = float(finite("circulation", circulation)) if self.lifting else 0.0
+
+
+def inside_polygon(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Boolean (P,): points strictly inside the closed polygon (crossing-number test)."""
+    x, y = points[:, 0, None], points[:, 1, None]
+    x1, y1 = poly[None, :, 0], poly[None, :, 1]
+    x2, y2 = np.roll(poly[:, 0], -1)[None, :], np.roll(poly[:, 1], -1)[None, :]
+    cond = (y1 > y) != (y2 > y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+    return np.count_nonzero(cond & (x < xc), axis=1) % 2 == 1
+
+
+def nearest_on_outline(points: np.ndarray, outline: Outline) -> tuple[np.ndarray, np.ndarray]:
+    """Nearest points (P, 2) on the outline's panels and the distances (P,) to them (body frame)."""
+    a, t, ln = outline.start, outline.tangent, outline.length
+    r = points[:, None, :] - a[None]
+    s = np.clip((r * t[None]).sum(-1), 0.0, ln[None])
+    foot = a[None] + s[..., None] * t[None]
+    d = np.hypot(*(points[:, None, :] - foot).transpose(2, 0, 1))
+    j = np.argmin(d, axis=1)
+    rows = np.arange(len(points))
+    return foot[rows, j], d[rows, j]
+
+
+def _world_panels(outline: Outline, pose):
+    R = rotation(pose[2])
+    o = np.array(pose[:2])
+    start = outline.start @ R.T + o
+    end = outline.end @ R.T + o
+    mid = outline.mid @ R.T + o
+    t = outline.tangent @ R.T
+    n = outline.normal @ R.T
+    return start, end, mid, t, n
+
+
+def _body_velocity_at(points, pose, vel):
+    """World velocity (P, 2) of body-fixed points for body-frame velocity (u, v, omega)."""
+    R = rotation(pose[2])
+    vlin = R @ vel[:2]
+    r = points - np.array(pose[:2])
+    return vlin[None, :] + vel[2] * np.column_stack([-r[:, 1], r[:, 0]])
+
+
+class PanelFlow:
+    """The flow around a set of bodies; ``solve`` sets the flow at one instant, ``advect`` moves the wake."""
+
+    def __init__(self, bodies: list[FlowBody], params: FlowParams | None = None):
+        if not bodies:
+            raise ValueError("bodies must not be empty")
+        self.bodies = bodies
+        self.params = params or FlowParams()
+        self.U = np.array(self.params.free_stream, dtype=float)
+        self.wake = Wake()
+        self.time = 0.0
+        self.step_index = 0
+        self.kin: list[Kinematics] | None = None
+        self.surfaces: list[Surface] | None = None
+        self._shed: list[dict | None] = [None] * len(bodies)
+        self.reflected = 0
+        self.prev_kin: list[Kinematics] | None = None
+        self.prev_surfaces: list[Surface] | None = None
+        self._offsets = np.cumsum([0] + [b.outline.n_panels for b in bodies])
+
+    # ------------------------------------------------------------------ assembly
+    def _assemble(self, kin: list[Kinematics]):
+        """World panels of all bodies and the Neumann operator (reusing the body LU for one body)."""
+        parts = [_world_panels(b.outline, k.pose) for b, k in zip(self.bodies, kin)]
+        start = np.vstack([p[0] for p in parts])
+        end = np.vstack([p[1] for p in parts])
+        mid = np.vstack([p[2] for p in parts])
+        t = np.vstack([p[3] for p in parts])
+        n = np.vstack([p[4] for p in parts])
+        length = np.concatenate([b.outline.length for b in self.bodies])
+        nb = len(self.bodies)
+        if nb == 1:
+            op = self.bodies[0].ops
+            return start, end, mid, t, n, length, op.lu, op.src_t, op.vor_n[:, None], op.vor_t[:, None]
+        Nt = len(length)
+        idx = np.arange(Nt)
+        sn, st, vn, vt = panel_normal_tangential(mid, n, t, start, end, t, length, idx)
+        bn = np.zeros((Nt, nb))
+        bt = np.zeros((Nt, nb))
+        for b in range(nb):
+            s = slice(self._offsets[b], self._offsets[b + 1])
+            bn[:, b] = vn[:, s].sum(axis=1)
+            bt[:, b] = vt[:, s].sum(axis=1)
+        return start, end, mid, t, n, length, sla.lu_factor(sn), st, bn, bt
+
+    # ------------------------------------------------------------------ solve
+    def solve(self, kin: list[Kinematics], dt: float | None = None, steady: bool = False,
+              shed: bool = True) -> list[Surface]:
+        """Solve the flow for body kinematics ``kin`` at the current wake.
+
+        ``steady=True`` applies the steady Kutta condition (equal trailing-edge speeds) and sheds nothing;
+        otherwise the unsteady pressure Kutta condition over the step ``dt`` is used and each shedding
+        body gets a new shed panel; ``shed=False`` keeps every circulation fixed (initial state).  Returns the per-body surfaces (also kept in ``self.surfaces``).
+        """
+        P = self.params
+        nb = len(self.bodies)
+        start, end, mid, t, n, length, lu, st, bn, bt = self._assemble(kin)
+        Nt = len(length)
+        vb = np.vstack([_body_velocity_at(mid[self._offsets[b]:self._offsets[b + 1]], k.pose, k.velocity)
+                        for b, k in enumerate(kin)])
+        ext = self.U[None, :] - vb
+        if len(self.wake):
+            ext = ext + blob_velocity(mid, self.wake.positions, self.wake.gammas, P.blob_radius)
+        rhs0 = -(ext * n).sum(axis=1)
+        wt0 = (ext * t).sum(axis=1)
+        lifting = [b for b in range(nb) if self.bodies[b].lifting]
+        free = [b for b in lifting if (self.bodies[b].shedding and not steady and shed)]
+        # columns: one per lifting body, response to its gamma (with the matching shed panel if shedding)
+        cols_n = np.zeros((Nt, len(lifting)))
+        cols_t = np.zeros((Nt, len(lifting)))
+        new_shed: list[dict | None] = [None] * nb
+        for c, b in enumerate(lifting):
+            cols_n[:, c] = bn[:, b]
+            cols_t[:, c] = bt[:, b]
+            if b in free:
+                sh = self._new_shed_panel(b, kin[b], dt)
+                new_shed[b] = sh
+                s_, _ = panel_influence(mid, sh["start"][None], sh["end"][None], sh["dir"][None],
+                                        np.array([sh["length"]]))
+                wv = np.column_stack([-s_[:, 0, 1], s_[:, 0, 0]]) / sh["length"]  # unit circulation
+                wn = (wv * n).sum(axis=1)
+                wtt = (wv * t).sum(axis=1)
+                L = self.bodies[b].outline.perimeter
+                gold = self.bodies[b].circulation
+                cols_n[:, c] -= L * wn
+                cols_t[:, c] -= L * wtt
+                rhs0 -= gold * wn
+                wt0 += gold * wtt
+        rhs = np.column_stack([rhs0, -cols_n])
+        sig = sla.lu_solve(lu, rhs)
+        wt_all = st @ sig
+        wt_all[:, 0] += wt0
+        wt_all[:, 1:] += cols_t
+        # disturbance tangential velocity for the surface potential: w_t + (v_b - U) . t
+        dist0 = wt_all[:, 0] + ((vb - self.U[None, :]) * t).sum(axis=1)
+        phis = []
+        for b in range(nb):
+            s = slice(self._offsets[b], self._offsets[b + 1])
+            d = np.column_stack([dist0[s], wt_all[s, 1:]])
+            phis.append(path_potential(d, length[s]))
+        # Kutta: gamma per lifting body
+        g = np.array([self.bodies[b].circulation / self.bodies[b].outline.perimeter for b in lifting])
+        if lifting:
+            te0 = np.array([self._offsets[b] for b in lifting])
+            te1 = np.array([self._offsets[b + 1] - 1 for b in lifting])
+            A0, A1 = wt_all[te0, 0], wt_all[te1, 0]
+            B0, B1 = wt_all[te0, 1:], wt_all[te1, 1:]
+            g_lin = np.linalg.solve(B0 + B1, -(A0 + A1))
+            if steady:
+                g = g_lin
+            elif free:
+                g = self._kutta_newton(lifting, free, g, g_lin, phis, wt_all, vb, te0, te1, dt)
+        coef = np.concatenate([[1.0], g])
+        sigma = sig @ coef
+        w_t = wt_all @ coef
+        surfaces = []
+        for b in range(nb):
+            s = slice(self._offsets[b], self._offsets[b + 1])
+            phi = phis[b] @ coef
+            gam = 0.0
+            if self.bodies[b].lifting:
+                gam = float(g[lifting.index(b)])
+            surfaces.append(Surface(mid[s], n[s], t[s], length[s], sigma[s], gam, w_t[s], vb[s], phi))
+        if not np.all(np.isfinite(sigma)) or not np.all(np.isfinite(w_t)):
+            raise SimulationDiverged(f"non-finite panel solution at t={self.time:.6g} s")
+        # commit: circulation bookkeeping and shed strengths
+        for b in lifting:
+            L = self.bodies[b].outline.perimeter
+            newc = float(g[lifting.index(b)]) * L
+            if new_shed[b] is not None:
+                new_shed[b]["gamma"] = self.bodies[b].circulation - newc
+            self.bodies[b].circulation = newc
+        self._shed = new_shed
+        self.prev_kin, self.prev_surfaces = self.kin, self.surfaces
+        self.kin = kin
+        self.surfaces = surfaces
+        self._panels = (start, end, t, length)
+        return surfaces
+
+    def _kutta_newton(self, lifting, free, g, g_lin, phis, wt_all, vb, te0, te1, dt):
+        """Newton iterations on the unsteady pressure Kutta condition p(TE lower) = p(TE upper)."""
+        P = self.params
+        fidx = [lifting.index(b) for b in free]
+        g = np.array(g, dtype=float)
+        g[fidx] = g_lin[fidx]
+        U = self.U
+        # constant parts of p/rho at the two trailing-edge panels
+        cv = np.zeros(len(lifting))
+        phi0 = np.zeros((len(lifting), 1 + len(lifting)))
+        phi1 = np.zeros_like(phi0)
+        old = np.zeros(len(lifting))
+        for c, b in enumerate(lifting):
+            i0, i1 = te0[c], te1[c]
+            v0, v1 = vb[i0], vb[i1]
+            cv[c] = 0.5 * (v0 @ v0 - v1 @ v1) - (v0 - v1) @ U
+            ph = phis[b]
+            phi0[c] = ph[0]
+            phi1[c] = ph[-1]
+            if self.surfaces is not None:
+                prev = self.surfaces[b].phi
+                old[c] = prev[0] - prev[-1]
+            else:
+                old[c] = phi0[c] @ np.concatenate([[1.0], g]) - phi1[c] @ np.concatenate([[1.0], g])
+        A0, A1 = wt_all[te0], wt_all[te1]
+        for _ in range(P.kutta_iterations):
+            coef = np.concatenate([[1.0], g])
+            w0, w1 = A0 @ coef, A1 @ coef
+            dphi = (phi0 - phi1) @ coef
+            res = -(dphi - old) / dt - 0.5 * (w0 * w0 - w1 * w1) + cv
+            jac = -(phi0[:, 1:] - phi1[:, 1:]) / dt - (w0[:, None] * A0[:, 1:] - w1[:, None] * A1[:, 1:])
+            r = res[fidx]
+            J = jac[np.ix_(fidx, fidx)]
+            dg = np.linalg.solve(J, -r)
+            g[fidx] += dg
+            if np.all(np.abs(dg) <= P.kutta_tol * (1.0 + np.abs(g[fidx]))):
+                break
+        else:
+            if not np.all(np.isfinite(g)):
+                raise SimulationDiverged(f"Kutta iteration did not converge at t={self.time:.6g} s")
+        return g
+
+    def _new_shed_panel(self, b: int, kin: Kinematics, dt: float) -> dict:
+        """Shed panel leaving the trailing edge along the relative flow of the previous solve."""
+        body = self.bodies[b]
+        o = body.outline
+        R = rotation(kin.pose[2])
+        te = R @ o.trailing_edge + kin.pose[:2]
+        bis = o.te_bisector
+        d_body = bis.copy()
+        speed = 0.0
+        if self.surfaces is not None and self.kin is not None:
+            s = self.surfaces[b]
+            wvec = 0.5 * (s.w_t[0] * s.tangent[0] + s.w_t[-1] * s.tangent[-1])
+            wb = rotation(self.kin[b].pose[2]).T @ wvec
+            speed = float(np.hypot(*wb))
+            if speed > 1e-9:
+                cand = wb / speed
+                # keep the panel in the wedge behind the trailing edge
+                c = float(cand @ bis)
+                if c < 0.5:
+                    perp = cand - c * bis
+                    pn = np.hypot(*perp)
+                    perp = perp / pn if pn > 1e-12 else np.zeros(2)
+                    cand = 0.5 * bis + np.sqrt(0.75) * perp
+                d_body = cand
+        lmin = 0.25 * min(o.length[0], o.length[-1])
+        ln = max(speed * dt, lmin)
+        d = R @ d_body
+        return {"start": te, "end": te + ln * d, "dir": d, "length": ln, "gamma": 0.0}
+
+    # ------------------------------------------------------------------ wake
+    def velocity(self, points: np.ndarray, include_shed: bool = True) -> np.ndarray:
+        """Flow velocity (P, 2) in m/s at world points from the current solution."""
+        points = np.atleast_2d(np.asarray(points, float))
+        u = np.tile(self.U, (len(points), 1))
+        if self.surfaces is not None:
+            start, end, t, length = self._panels
+            sigma = np.concatenate([s.sigma for s in self.surfaces])
+            gam = np.concatenate([np.full(len(s.sigma), s.gamma) for s in self.surfaces])
+            u += panel_velocity(points, start, t, length, sigma, gam)
+            if include_shed:
+                for sh in self._shed:
+                    if sh is not None and sh["gamma"] != 0.0:
+                        _, v = panel_influence(points, sh["start"][None], sh["end"][None], sh["dir"][None],
+                                               np.array([sh["length"]]))
+                        u += v[:, 0, :] * (sh["gamma"] / sh["length"])
+        if len(self.wake):
+            u += blob_velocity(points, self.wake.positions, self.wake.gammas, self.params.blob_radius)
+        return u
+
+    def advect(self, dt: float, new_kin: list[Kinematics] | None = None):
+        """Turn the shed panels into blobs and move all blobs over ``dt`` with the current velocity.
+
+        Blobs within 1.5 body radii of a body move with the velocity relative to that body in its frame
+        (forward Euler in the body frame, then placed with the body's pose ``new_kin`` at t + dt), so a
+        body moving through its wake does not run over blobs the flow pushes aside.  A blob that still
+        ends inside a body by less than ``reflect_depth`` is put back outside through the nearest panel;
+        a deeper one stops the simulation.
+        """
+        for b, sh in enumerate(self._shed):
+            if sh is not None:
+                self.wake.append(0.5 * (sh["start"] + sh["end"]), sh["gamma"], b, self.step_index)
+        self._shed = [None] * len(self.bodies)
+        w = self.wake
+        if len(w):
+            pos = w.positions
+            u = self.velocity(pos, include_shed=False)
+            new = pos + dt * u
+            if new_kin is not None and self.kin is not None:
+                best = np.full(len(w), np.inf)
+                owner = np.full(len(w), -1)
+                for b, k in enumerate(self.kin):
+                    d = np.hypot(*(pos - k.pose[:2]).T) / self._radius(b)
+                    sel = (d < 1.5) & (d < best)
+                    best[sel] = d[sel]
+                    owner[sel] = b
+                for b, (k0, k1) in enumerate(zip(self.kin, new_kin)):
+                    sel = owner == b
+                    if not np.any(sel):
+                        continue
+                    R0 = rotation(k0.pose[2])
+                    p = pos[sel]
+                    rel = u[sel] - _body_velocity_at(p, k0.pose, k0.velocity)
+                    # blobs approaching the surface take sub-steps in the frozen body frame, each closing at
+                    # most a third of the gap, which resolves the approach to a stagnation point
+                    xb = (p - k0.pose[:2]) @ R0
+                    foot, dist = nearest_on_outline(xb, self.bodies[b].outline)
+                    floor = 0.2 * self.params.blob_radius
+                    gap = np.maximum(dist, floor)
+                    outward = (xb - foot) / np.maximum(dist, 1e-15)[:, None]
+                    approach = np.maximum(0.0, -((rel @ R0) * outward).sum(axis=1))
+                    need = approach * dt / (gap / 3.0)
+                    slow = need > 1.0
+                    p = p + dt * rel
+                    if np.any(slow):
+                        nsub = int(min(self.params.max_substeps, np.ceil(need[slow].max())))
+                        h = dt / nsub
+                        q = pos[sel][slow]
+                        r = rel[slow]
+                        for i in range(nsub):
+                            if i:
+                                r = self.velocity(q, include_shed=False) - _body_velocity_at(q, k0.pose, k0.velocity)
+                            q = q + h * r
+                        p[slow] = q
+                    xi = (p - k0.pose[:2]) @ R0
+                    new[sel] = xi @ rotation(k1.pose[2]).T + k1.pose[:2]
+            w.positions = new
+            if new_kin is not None:
+                self._keep_outside(new_kin)
+        self._merge()
+
+    def _radius(self, b: int) -> float:
+        return float(np.hypot(*self.bodies[b].outline.vertices.T).max())
+
+    def _keep_outside(self, kin: list[Kinematics]):
+        w = self.wake
+        if not np.all(np.isfinite(w.positions)):
+            raise SimulationDiverged(f"non-finite wake vortex position at t={self.time:.6g} s")
+        for b, k in enumerate(kin):
+            o = self.bodies[b].outline
+            near = np.nonzero(np.hypot(*(w.positions - k.pose[:2]).T) < self._radius(b))[0]
+            if not len(near):
+                continue
+            R = rotation(k.pose[2])
+            xi = (w.positions[near] - k.pose[:2]) @ R
+            ins = inside_polygon(xi, o.vertices)
+            if not np.any(ins):
+                continue
+            idx = near[ins]
+            xi = xi[ins]
+            foot, depth = nearest_on_outline(xi, o)
+            deep = depth > self.params.reflect_depth
+            if np.any(deep):
+                j = idx[np.argmax(depth)]
+                raise SimulationDiverged(
+                    f"wake vortex {j} (Gamma={w.gammas[j]:.4g} m^2/s) is {depth.max():.3g} m inside body {b} "
+                    f"({o.name}) at t={self.time:.6g} s, world position {w.positions[j]}")
+            # reflected through the surface and kept at least a blob radius outside
+            nrm = (foot - xi) / np.maximum(depth, 1e-15)[:, None]
+            out = foot + nrm * np.maximum(depth, 0.5 * self.params.blob_radius)[:, None]
+            w.positions[idx] = out @ R.T + k.pose[:2]
+            self.reflected += len(idx)
+
+    def _merge(self):
+        P = self.params
+        w = self.wake
+        nshed = max(1, sum(1 for b in self.bodies if b.shedding))
+        cap = P.max_vortices * nshed
+        while len(w) > cap:
+            far = np.ones(len(w), dtype=bool)
+            if self.kin is not None and P.merge_distance > 0:
+                for k in self.kin:
+                    far &= np.hypot(*(w.positions - k.pose[:2]).T) > P.merge_distance
+            cand = np.nonzero(far)[0]
+            if len(cand) < 2:
+                cand = np.argsort(w.birth)[: max(2, len(w) // 2)]
+            # among the oldest candidates, merge the closest pair, preferring pairs of one sign
+            cand = cand[np.argsort(w.birth[cand])][: min(len(cand), 64)]
+            pos = w.positions[cand]
+            d2 = ((pos[:, None, :] - pos[None, :, :]) ** 2).sum(axis=-1)
+            same = np.sign(w.gammas[cand])[:, None] == np.sign(w.gammas[cand])[None, :]
+            d2 = np.where(same, d2, 4.0 * d2 + 1e-12)
+            np.fill_diagonal(d2, np.inf)
+            i, j = np.unravel_index(np.argmin(d2), d2.shape)
+            i, j = cand[i], cand[j]
+            gi, gj = w.gammas[i], w.gammas[j]
+            gs = gi + gj
+            if np.sign(gi) == np.sign(gj) and gs != 0.0:
+                pos_new = (gi * w.positions[i] + gj * w.positions[j]) / gs
+            else:
+                ai, aj = abs(gi), abs(gj)
+                pos_new = (ai * w.positions[i] + aj * w.positions[j]) / max(ai + aj, 1e-300)
+            w.positions[i] = pos_new
+            w.gammas[i] = gs
+            w.birth[i] = min(w.birth[i], w.birth[j])
+            mask = np.ones(len(w), dtype=bool)
+            mask[j] = False
+            w.keep(mask)
+
+    def total_circulation(self) -> float:
+        """Bound plus wake (plus pending shed) circulation in m^2/s; zero by Kelvin's theorem."""
+        tot = sum(b.circulation for b in self.bodies) + float(self.wake.gammas.sum())
+        tot += sum(sh["gamma"] for sh in self._shed if sh is not None)
+        return tot

@@ -1,0 +1,147 @@
+"""Velocity influence of constant-strength source and vortex panels and of regularized vortex blobs.
+
+Units: unit strength (m/s for panel densities, m^2/s for blob circulations) gives velocity in m/s.
+Vortex strength is positive counter-clockwise.  In a panel's local frame (x along the panel from its
+start, y to the left) a unit source panel of length l induces (Katz & Plotkin, eq. 10.21-10.22)
+    u = ln(r1^2 / r2^2) / (4 pi),   v = (theta2 - theta1) / (2 pi),
+and a unit vortex panel induces the same vector turned by +90 degrees, (-v, u).  At a panel's own
+midpoint the value is the limit from the outside (the side of the outward normal, local y < 0).
+
+Each influence has a plain loop reference (``*_reference``) and a vectorised fast path; the tests check
+that they agree.  Blobs use the Krasny kernel u = Gamma (-dy, dx) / (2 pi (r^2 + delta^2)).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+_INV2PI = 1.0 / (2.0 * math.pi)
+_INV4PI = 1.0 / (4.0 * math.pi)
+
+
+def panel_influence_reference(points, start, end, self_index=None):
+    """Loop reference: velocities (P, N, 2) at ``points`` from unit source and unit vortex panels.
+
+    ``self_index[p]`` is the panel whose midpoint ``points[p]`` is (or -1); returns (source, vortex).
+    """
+    points = np.asarray(points, float)
+    P, N = len(points), len(start)
+    src = np.zeros((P, N, 2))
+    vor = np.zeros((P, N, 2))
+    for p in range(P):
+        for j in range(N):
+            ax, ay = start[j]
+            dx_, dy_ = end[j][0] - ax, end[j][1] - ay
+            ln = math.hypot(dx_, dy_)
+            tx, ty = dx_ / ln, dy_ / ln
+            rx, ry = points[p][0] - ax, points[p][1] - ay
+            x = rx * tx + ry * ty
+            y = -rx * ty + ry * tx
+            if self_index is not None and self_index[p] == j:
+                u_l, v_l = 0.0, -0.5
+            else:
+                r1 = x * x + y * y
+                r2 = (x - ln) ** 2 + y * y
+                u_l = _INV4PI * math.log(r1 / r2)
+                v_l = _INV2PI * (math.atan2(y, x - ln) - math.atan2(y, x))
+                # the two atan2 branches differ by 2 pi when the point lies behind the panel start
+                if v_l > 0.5:
+                    v_l -= 1.0
+                elif v_l < -0.5:
+                    v_l += 1.0
+            src[p, j] = (u_l * tx - v_l * ty, u_l * ty + v_l * tx)
+            vor[p, j] = (-v_l * tx - u_l * ty, -v_l * ty + u_l * tx)
+    return src, vor
+
+
+def panel_influence(points, start, end, tangent, length, self_index=None):
+    """Vectorised velocities (P, N, 2) at ``points`` from unit source and unit vortex panels.
+
+    Same conventions as :func:`panel_influence_reference`; returns (source, vortex).
+    """
+    rx = points[:, 0, None] - start[None, :, 0]
+    ry = points[:, 1, None] - start[None, :, 1]
+    tx = tangent[None, :, 0]
+    ty = tangent[None, :, 1]
+    x = rx * tx + ry * ty
+    y = ry * tx - rx * ty
+    xl = x - length[None, :]
+    r1 = x * x + y * y
+    r2 = xl * xl + y * y
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u_l = _INV4PI * np.log(r1 / r2)
+    v_l = _INV2PI * np.arctan2(y * length[None, :], x * xl + y * y)
+    if self_index is not None:
+        rows = np.nonzero(self_index >= 0)[0]
+        cols = self_index[rows]
+        u_l[rows, cols] = 0.0
+        v_l[rows, cols] = -0.5
+    src = np.stack([u_l * tx - v_l * ty, u_l * ty + v_l * tx], axis=-1)
+    vor = np.stack([-v_l * tx - u_l * ty, -v_l * ty + u_l * tx], axis=-1)
+    return src, vor
+
+
+def panel_normal_tangential(points, normals, tangents, start, end, tangent, length, self_index=None):
+    """Normal and tangential components at ``points`` (P) of unit source and vortex panels (N).
+
+    Returns (src_n, src_t, vor_n, vor_t), each (P, N).  Because a vortex panel's velocity is the source
+    velocity turned by +90 degrees, only the source field is evaluated.
+    """
+    src, _ = panel_influence(points, start, end, tangent, length, self_index)
+    sx, sy = src[..., 0], src[..., 1]
+    nx, ny = normals[:, 0, None], normals[:, 1, None]
+    txp, typ = tangents[:, 0, None], tangents[:, 1, None]
+    src_n = sx * nx + sy * ny
+    src_t = sx * txp + sy * typ
+    # vortex velocity = (-sy, sx)
+    vor_n = -sy * nx + sx * ny
+    vor_t = -sy * txp + sx * typ
+    return src_n, src_t, vor_n, vor_t
+
+
+def blob_velocity_reference(points, positions, gammas, delta):
+    """Loop reference: velocity (P, 2) at ``points`` induced by vortex blobs (positions (M, 2), gammas (M,))."""
+    points = np.asarray(points, float)
+    out = np.zeros((len(points), 2))
+    d2 = delta * delta
+    for p in range(len(points)):
+        for k in range(len(positions)):
+            dx = points[p][0] - positions[k][0]
+            dy = points[p][1] - positions[k][1]
+            f = gammas[k] * _INV2PI / (dx * dx + dy * dy + d2)
+            out[p, 0] -= f * dy
+            out[p, 1] += f * dx
+    return out
+
+
+def blob_velocity(points, positions, gammas, delta):
+    """Vectorised velocity (P, 2) at ``points`` induced by vortex blobs with core radius ``delta`` (m)."""
+    if len(positions) == 0 or len(points) == 0:
+        return np.zeros((len(points), 2))
+    dx = points[:, 0, None] - positions[None, :, 0]
+    dy = points[:, 1, None] - positions[None, :, 1]
+    f = (gammas * _INV2PI)[None, :] / (dx * dx + dy * dy + delta * delta)
+    return np.column_stack([-(f * dy).sum(axis=1), (f * dx).sum(axis=1)])
+
+
+def panel_velocity(points, start, tangent, length, sigma, gamma):
+    """Vectorised velocity (P, 2) at ``points`` of panels with source densities ``sigma`` (N,) and vortex
+    densities ``gamma`` (N,), without forming the (P, N, 2) unit-influence arrays."""
+    rx = points[:, 0, None] - start[None, :, 0]
+    ry = points[:, 1, None] - start[None, :, 1]
+    tx = tangent[:, 0]
+    ty = tangent[:, 1]
+    x = rx * tx[None, :] + ry * ty[None, :]
+    y = ry * tx[None, :] - rx * ty[None, :]
+    xl = x - length[None, :]
+    yy = y * y
+    u_l = np.log((x * x + yy) / (xl * xl + yy))
+    v_l = np.arctan2(y * length[None, :], x * xl + yy)
+    # source: u_l t + v_l e_y ; vortex: -v_l t + u_l e_y ; e_y = (-t_y, t_x)
+    a = sigma * tx - gamma * ty
+    b = sigma * ty + gamma * tx
+    vx = _INV4PI * (u_l @ a) - _INV2PI * (v_l @ b)
+    vy = _INV4PI * (u_l @ b) + _INV2PI * (v_l @ a)
+    return np.column_stack([vx, vy])

@@ -1,0 +1,183 @@
+"""The coupled simulation: bodies, their mechanisms and the panel-method flow, advanced step by step.
+
+One step from t to t + dt (first order in dt overall, see :mod:`dynamics`):
+  1. integrate every mechanism over dt (RK4) with the pressure force F_rest from the flow at t;
+  2. turn the shed panels into blobs and move the wake with the flow at t (forward Euler);
+  3. stop with :class:`SimulationDiverged` if a blob is inside a body;
+  4. solve the flow at t + dt (Neumann, unsteady pressure Kutta condition, new shed panels);
+  5. compute the surface pressures, F_rest and the body accelerations at t + dt; stop if anything is
+     not finite.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamics import BodyInertia, Mechanism
+from .errors import SimulationDiverged, finite, nonnegative, positive
+from .flow import FlowBody, FlowParams, Kinematics, PanelFlow
+from .geometry import Outline, body_to_world
+from .pressure import BodyLoads, body_loads, pressure_loads, surface_pressure
+
+
+@dataclass
+class RigidBody:
+    """A body: outline (body frame), density (kg/m^3), linear dissipation (c_u, c_v, c_omega), shedding."""
+
+    outline: Outline
+    density: float = 1.0
+    damping: tuple = (0.0, 0.0, 0.0)
+    shedding: bool | None = None
+    name: str = "body"
+
+    def __post_init__(self):
+        self.density = positive(f"{self.name}.density", self.density)
+        d = finite(f"{self.name}.damping", self.damping).reshape(3)
+        for k, v in zip(("c_u", "c_v", "c_omega"), d):
+            nonnegative(f"{self.name}.damping.{k}", v)
+        self.damping = tuple(d)
+
+
+@dataclass
+class BodyState:
+    """World pose (x, y, theta), body-frame velocity (u, v, omega) and its time derivative."""
+
+    pose: np.ndarray
+    velocity: np.ndarray
+    acceleration: np.ndarray
+
+
+class Simulation:
+    """Bodies in a flow, advanced with :meth:`step`.
+
+    ``mechanisms`` say how each body moves (:class:`~dynamics.FreeBody`, :class:`~dynamics.PinnedChain`,
+    :class:`~dynamics.Prescribed`); every body belongs to exactly one.
+    """
+
+    def __init__(self, bodies: Sequence[RigidBody], mechanisms: Sequence[Mechanism], flow: FlowParams | None = None):
+        self.bodies = list(bodies)
+        self.mechanisms = list(mechanisms)
+        owned = sorted(b for m in self.mechanisms for b in m.bodies)
+        if owned != list(range(len(self.bodies))):
+            raise ValueError(f"every body must belong to exactly one mechanism, got body indices {owned}")
+        self.flow = PanelFlow([FlowBody(b.outline, b.shedding) for b in self.bodies], flow or FlowParams())
+        rho = self.flow.params.density
+        self.inertia = []
+        for b, fb in zip(self.bodies, self.flow.bodies):
+            m, c, i0 = b.outline.mass_properties(b.density)
+            Mb = np.array([[m, 0.0, -m * c[1]], [0.0, m, m * c[0]], [-m * c[1], m * c[0], i0 + m * (c @ c)]])
+            self.inertia.append(BodyInertia(Mb + rho * fb.ops.added_mass, np.array(b.damping)))
+        self.time = 0.0
+        self.steps = 0
+        self._torque = np.zeros(len(self.bodies))
+        self.flow.solve(self._kinematics(0.0), None, shed=False)
+        self._after_solve(None)
+
+    # ------------------------------------------------------------------ stepping
+    def _kinematics(self, t) -> list[Kinematics]:
+        kin: list = [None] * len(self.bodies)
+        for m in self.mechanisms:
+            for b, (pose, vel) in zip(m.bodies, m.kinematics(t)):
+                kin[b] = Kinematics(pose, vel)
+        return kin
+
+    def _torques(self, torque) -> np.ndarray | Callable:
+        if torque is None:
+            return np.zeros(len(self.bodies))
+        if callable(torque):
+            return torque
+        tq = np.asarray(torque, dtype=float)
+        if tq.ndim == 0:
+            tq = np.full(len(self.bodies), float(tq))
+        if tq.shape != (len(self.bodies),):
+            raise ValueError(f"torque must be a scalar or have one entry per body ({len(self.bodies)}), got {tq.shape}")
+        return finite("torque", tq)
+
+    def step(self, dt: float, torque=None) -> None:
+        """Advance by ``dt`` seconds with internal (reaction-wheel) torque(s) in N m/m held over the step.
+
+        ``torque`` is a scalar (every body), one value per body, or a callable t -> per-body array.
+        """
+        dt = positive("dt", dt)
+        tq = self._torques(torque)
+        if callable(tq):
+            def tfn(t):
+                return finite("torque", np.broadcast_to(np.asarray(tq(t), float), (len(self.bodies),)))
+        else:
+            def tfn(t, _v=tq):
+                return _v
+        t = self.time
+        for m in self.mechanisms:
+            idx = m.bodies
+            m.integrate(t, dt, [self.inertia[b] for b in idx], [self.loads[b].f_rest for b in idx],
+                        lambda tt, _i=idx: tfn(tt)[_i])
+        kin = self._kinematics(t + dt)
+        for b, k in enumerate(kin):
+            if not (np.all(np.isfinite(k.pose)) and np.all(np.isfinite(k.velocity))):
+                raise SimulationDiverged(f"non-finite state of body {b} ({self.bodies[b].name}) at t={t + dt:.6g} s")
+        self.flow.time = t + dt
+        self.flow.advect(dt, kin)
+        self.flow.step_index += 1
+        self._torque = tfn(t + dt)
+        self.flow.solve(kin, dt)
+        self.time = t + dt
+        self.steps += 1
+        self._after_solve(dt)
+
+    def _after_solve(self, dt):
+        self.loads: list[BodyLoads] = [body_loads(self.flow, b, dt) for b in range(len(self.bodies))]
+        acc: list = [None] * len(self.bodies)
+        for m in self.mechanisms:
+            idx = m.bodies
+            a = m.accelerations([self.inertia[b] for b in idx], [self.loads[b].f_rest for b in idx],
+                                self._torque[idx], self.time)
+            for b, ab in zip(idx, a):
+                acc[b] = np.asarray(ab, float)
+        self.accelerations = acc
+        for b in range(len(self.bodies)):
+            if not (np.all(np.isfinite(self.loads[b].f_rest)) and np.all(np.isfinite(acc[b]))):
+                raise SimulationDiverged(f"non-finite force or acceleration on body {b} at t={self.time:.6g} s")
+
+    # ------------------------------------------------------------------ outputs
+    def states(self) -> list[BodyState]:
+        """Per-body world pose, body-frame velocity and acceleration at the current time."""
+        return [BodyState(k.pose.copy(), k.velocity.copy(), a.copy()) for k, a in zip(self.flow.kin, self.accelerations)]
+
+    def outlines(self) -> list[np.ndarray]:
+        """Body outlines (vertices) in world coordinates."""
+        return [b.outline.to_world(k.pose) for b, k in zip(self.bodies, self.flow.kin)]
+
+    def wake(self) -> tuple[np.ndarray, np.ndarray]:
+        """Wake blob positions (M, 2) in m and circulations (M,) in m^2/s (pending shed panels included)."""
+        pos = [self.flow.wake.positions]
+        gam = [self.flow.wake.gammas]
+        for sh in self.flow._shed:
+            if sh is not None:
+                pos.append(0.5 * (sh["start"] + sh["end"])[None])
+                gam.append(np.array([sh["gamma"]]))
+        return np.vstack(pos), np.concatenate(gam)
+
+    def surface_pressure(self, b: int = 0) -> np.ndarray:
+        """Pressure (Pa, relative to the far-field pressure, up to the uniform c(t)) at body b's midpoints."""
+        return surface_pressure(self.flow, b, self.loads[b], self.accelerations[b])
+
+    def loads_from_pressure(self, b: int = 0) -> np.ndarray:
+        """Body-frame (Fx, Fy, Mz) on body b integrated from its full surface pressure."""
+        return pressure_loads(self.flow, b, self.surface_pressure(b))
+
+    def world_force(self, b: int = 0) -> np.ndarray:
+        """World-frame force (Fx, Fy) in N/m on body b from its surface pressure."""
+        f = self.loads_from_pressure(b)
+        th = self.flow.kin[b].pose[2]
+        c, s = np.cos(th), np.sin(th)
+        return np.array([c * f[0] - s * f[1], s * f[0] + c * f[1]])
+
+    def total_circulation(self) -> float:
+        """Bound plus wake circulation (m^2/s); Kelvin's theorem keeps it at its initial value."""
+        return self.flow.total_circulation()
+
+    def body_to_world(self, b: int, points) -> np.ndarray:
+        return body_to_world(points, self.flow.kin[b].pose)

@@ -1,0 +1,45 @@
+"""Steady solutions and added masses against exact potential-flow results."""
+
+import numpy as np
+import pytest
+
+from fish_sim.physics.panel.flow import FlowBody, FlowParams, Kinematics, PanelFlow
+from fish_sim.physics.panel.geometry import naca4
+from fish_sim.physics.panel.kirchhoff import body_operators
+from fish_sim.physics.panel.validation import circle_cp_error, ellipse_added_mass_error
+
+
+def test_circle_cp_matches_exact():
+    assert circle_cp_error(128) <= 0.01
+
+
+def test_ellipse_added_mass_matches_exact():
+    assert ellipse_added_mass_error(256) <= 0.02
+
+
+def test_added_mass_matrix_is_symmetric_positive_definite_and_converges():
+    e1 = ellipse_added_mass_error(64)
+    e2 = ellipse_added_mass_error(128)
+    assert e2 < e1
+    ma = body_operators(naca4("0018", 1.0, 60)).added_mass
+    np.testing.assert_allclose(ma, ma.T)
+    assert np.all(np.linalg.eigvalsh(ma) > 0)
+    # a neutrally buoyant NACA 0018 of unit chord: heave added mass about that of a flat plate
+    m = naca4("0018", 1.0, 60).area()
+    assert 5.5 < ma[1, 1] / m < 6.6
+
+
+def test_naca0012_lift_from_pressure_matches_kutta_joukowski():
+    al = np.radians(5.0)
+    o = naca4("0012", 1.0, 120)
+    f = PanelFlow([FlowBody(o)], FlowParams(free_stream=(np.cos(al), np.sin(al))))
+    s = f.solve([Kinematics([0, 0, np.pi], [0, 0, 0])], steady=True)[0]
+    cp = 1 - s.w_t**2
+    force = -0.5 * (cp[:, None] * s.normal * s.length[:, None]).sum(axis=0)
+    cl_p = (force[1] * np.cos(al) - force[0] * np.sin(al)) / 0.5
+    cl_g = -2 * s.gamma * o.perimeter
+    assert cl_p == pytest.approx(cl_g, rel=0.01)
+    # thin-aerofoil 2 pi alpha plus the usual thickness correction of about 0.8 t/c
+    assert cl_p == pytest.approx(2 * np.pi * al * (1 + 0.77 * 0.12), rel=0.03)
+    # Kutta: equal speeds leaving the trailing edge
+    assert s.w_t[0] == pytest.approx(-s.w_t[-1], rel=1e-9)
