@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from .model import EPS_MAX_BUCKLED, TwoLinkParams, _finite, _xi, energy, forces, rhs
+from .model import EPS_MAX_BUCKLED, TwoLinkParams, _finite, _xi, energy, forces, integrate, rhs
 
 
 # --------------------------------------------------------------------------------------------
@@ -100,7 +100,10 @@ def eps_lower_bound(E: float, params: TwoLinkParams, eps_min: float = 1e-4) -> f
     Found as the root of the discriminant in ε on (eps_min, 1 - 1/√2); NaN if none.
     """
     E = _energy_level(E)
-    f = lambda e: buckled_discriminant(E, params.replace(eps=e))
+
+    def f(e):
+        return buckled_discriminant(E, params.replace(eps=e))
+
     grid = np.linspace(eps_min, EPS_MAX_BUCKLED * (1 - 1e-6), 400)
     vals = np.array([f(e) for e in grid])
     # The fixed points exist on the upper side (positive discriminant just below ε0).
@@ -185,3 +188,164 @@ def natural_frequency(E: float, params: TwoLinkParams) -> float:
         if bp.xi[0] > 0 and bp.stable:
             return float(abs(bp.mu[0].imag))
     return float("nan")
+
+
+# --------------------------------------------------------------------------------------------
+# Forced dissipative system: T-periodic Poincaré map (eq. 3.14)
+# --------------------------------------------------------------------------------------------
+def poincare_map(xi, params: TwoLinkParams, n_periods: int = 1, rtol: float = 1e-11, atol: float = 1e-11) -> np.ndarray:
+    """P^n(ξ) = ξ(n T) for ξ(0) = xi (eq. 3.14), T = 2π/Ω; xi may be batched (..., 4)."""
+    if int(n_periods) != n_periods or n_periods < 1:
+        raise ValueError(f"n_periods must be a positive integer, got {n_periods}")
+    T = params.period
+    tr = integrate(xi, (0.0, n_periods * T), params, t_eval=[n_periods * T], rtol=rtol, atol=atol)
+    return tr.y[-1]
+
+
+def poincare_jacobian(xi, params: TwoLinkParams, h: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
+    """(P(ξ), J_p(ξ)): the map and its 4×4 Jacobian by central differences (step h·max(1, |ξ_i|)).
+
+    The base point and the 8 perturbed points are integrated together as one batch.
+    """
+    xi = _xi(xi)
+    steps = h * np.maximum(1.0, np.abs(xi))
+    pts = np.concatenate((xi[None], xi + np.diag(steps), xi - np.diag(steps)))
+    Y = poincare_map(pts, params)
+    return Y[0], ((Y[1:5] - Y[5:9]) / (2.0 * steps[:, None])).T
+
+
+@dataclass(frozen=True)
+class PeriodicOrbit:
+    """A T-periodic limit cycle: fixed point xi of P at phase t = 0 (mod T), the Jacobian jac of
+    P there and its multipliers η sorted by decreasing modulus (Fig. 3.7)."""
+
+    xi: np.ndarray
+    jac: np.ndarray
+    multipliers: np.ndarray
+    params: TwoLinkParams
+
+    @property
+    def stable(self) -> bool:
+        """All |η| < 1."""
+        return bool(np.abs(self.multipliers[0]) < 1.0)
+
+    @property
+    def turning(self) -> bool:
+        """Buckled (turning) cycle: δ stays away from 0 (mean path curved, Fig. 3.6)."""
+        return bool(abs(self.xi[3]) > 0.5)
+
+
+def periodic_orbit(
+    xi_guess, params: TwoLinkParams, transient: float = 0.0, tol: float = 1e-9, max_iter: int = 25
+) -> PeriodicOrbit:
+    """Fixed point of the Poincaré map near xi_guess by damped Newton iteration.
+
+    transient: time (rescaled units) to integrate first, so that the fast shape modes decay and the
+    guess lies near the slow (energy) manifold of cycles. The energy direction has a multiplier
+    close to 1 (weak damping), so undamped Newton from far away overshoots; steps are halved until
+    the residual decreases. Raises RuntimeError if it does not converge.
+    """
+    xi = _xi(xi_guess, "xi_guess").copy()
+    T = params.period
+    if transient > 0.0:
+        xi = poincare_map(xi, params, n_periods=max(1, round(transient / T)), rtol=1e-9, atol=1e-9)
+    Pxi, J = poincare_jacobian(xi, params)
+    F = Pxi - xi
+    for _ in range(max_iter):
+        dx = np.linalg.solve(J - np.eye(4), -F)
+        lam = 1.0
+        while True:
+            cand = xi + lam * dx
+            Fc = poincare_map(cand, params) - cand
+            if np.linalg.norm(Fc) < np.linalg.norm(F) or lam < 1e-3:
+                break
+            lam *= 0.5
+        xi = cand
+        if np.linalg.norm(lam * dx) <= tol * max(1.0, np.linalg.norm(xi)):
+            Pxi, J = poincare_jacobian(xi, params)
+            eta = np.linalg.eigvals(J)
+            return PeriodicOrbit(xi, J, eta[np.argsort(-np.abs(eta))], params)
+        Pxi, J = poincare_jacobian(xi, params)
+        F = Pxi - xi
+    raise RuntimeError(f"Poincaré-map Newton iteration did not converge from {xi_guess} ({params})")
+
+
+def sample_cycle(orbit: PeriodicOrbit, n: int = 200, n_periods: int = 1) -> np.ndarray:
+    """States along the limit cycle over n_periods, shape (n·n_periods + 1, 4) from t = 0."""
+    T = orbit.params.period
+    t = np.linspace(0.0, n_periods * T, n * n_periods + 1)
+    return integrate(orbit.xi, (0.0, t[-1]), orbit.params, t_eval=t).y
+
+
+def turning_cycle_guess(E: float, params: TwoLinkParams) -> np.ndarray:
+    """The stable forward buckled fixed point at energy E, a starting guess for the turning cycle."""
+    for bp in buckled_points_with_stability(E, params):
+        if bp.xi[0] > 0 and bp.stable:
+            return bp.xi
+    raise ValueError(f"no stable buckled fixed point at E={E} for eps={params.eps}")
+
+
+@dataclass(frozen=True)
+class OmegaSweep:
+    """Turning-cycle continuation in Ω (Fig. 3.7): frequencies, multipliers (sorted by modulus),
+    fixed points, and the bracketed bounds of the stable range."""
+
+    omega: np.ndarray
+    multipliers: np.ndarray
+    xi: np.ndarray
+    omega_low: float
+    omega_high: float
+
+
+def _stable_turning(xi_guess, params: TwoLinkParams):
+    try:
+        orb = periodic_orbit(xi_guess, params)
+    except (RuntimeError, np.linalg.LinAlgError):
+        return None
+    return orb if (orb.stable and orb.turning) else None
+
+
+def turning_stability_range(
+    params: TwoLinkParams, start: PeriodicOrbit, step: float = 0.25, tol: float = 2e-3, max_span: float = 10.0,
+    progress=None,
+) -> OmegaSweep:
+    """Continue the stable turning cycle in Ω from start.params.Omega down and up (eq. 3.14).
+
+    At each bound a real multiplier reaches +1 (a fold of the cycle: past it the cycle is gone and
+    Newton fails). The bounds are bracketed by bisection down to tol, using the nearest stable cycle
+    as the guess. progress: optional callable(n) called once per Newton solve (e.g. tqdm.update).
+    """
+    tick = progress or (lambda n=1: None)
+    records = {start.params.Omega: start}
+    bounds = []
+    for direction in (-1.0, 1.0):
+        last = start
+        while True:
+            om = last.params.Omega + direction * step
+            if abs(om - start.params.Omega) > max_span or om <= 0.0:
+                raise RuntimeError(f"no stability bound within {max_span} of Ω = {start.params.Omega}")
+            orb = _stable_turning(last.xi, params.replace(Omega=om))
+            tick(1)
+            if orb is None:
+                break
+            records[om] = orb
+            last = orb
+        lo, hi = last.params.Omega, om  # stable at lo, not at hi
+        while abs(hi - lo) > tol:
+            mid = 0.5 * (lo + hi)
+            orb = _stable_turning(last.xi, params.replace(Omega=mid))
+            tick(1)
+            if orb is None:
+                hi = mid
+            else:
+                records[mid] = orb
+                last, lo = orb, mid
+        bounds.append(0.5 * (lo + hi))
+    oms = np.array(sorted(records))
+    return OmegaSweep(
+        omega=oms,
+        multipliers=np.array([records[o].multipliers for o in oms]),
+        xi=np.array([records[o].xi for o in oms]),
+        omega_low=bounds[0],
+        omega_high=bounds[1],
+    )
