@@ -1,0 +1,403 @@
+"""The four obstacle estimators of §5.4: (b_p, d_p) = D_theta(F_omega(P)) (eq. 5.25).
+
+Feature extractors F:
+- ``time_cnn``: the Time-CNN of §5.4.1 on the raw window (two sigmoid Conv1d of width 7 with 6 and
+  12 filters, each followed by average pooling over 3; 168 features for 150 samples);
+- ``direct_mode``: Z of eq. 5.28 from exact DMD and the mode sorting of §5.4.2 (36 features);
+- ``mode_kernel``: beta_ik = |<phi_i, (Omega_k)_i>| against the sorted modes of every training run
+  (§5.4.3; 108 features for 36 runs);
+- ``spectral_image``: U_K of the SVD of K_s (eq. 5.29) through two zero-padded sigmoid Conv2d of
+  width 7 and a max pooling over 3 (§5.4.4; 108 features for 10 sensors).
+The dense head D is the same for all: 200, 100, 100, 50, 50 ReLU units and 2 linear outputs.
+Inputs are standardised with training statistics and the outputs scaled back to metres, so the
+loss is eq. 5.33 in m^2. Training (§5.4.5): Adam on batches of 50, fresh training (3600) and
+validation (400) windows of S each run, early stopping after 200 epochs once the validation loss
+exceeds 1.3 x its minimum, the weights of the minimum kept, the best of N runs returned.
+
+    python -m fish_sensing.obstacle_estimators --kinds all --runs 10 --out <folder>
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import shlex
+import sys
+import time
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from fish_sensing import dmd
+from fish_sensing.obstacle_dataset import DatasetConfig, ObstacleDataset, Run, Sampler, Windows, generate
+
+KINDS = ("time_cnn", "direct_mode", "mode_kernel", "spectral_image")
+HEAD_UNITS = (200, 100, 100, 50, 50)
+FORMAT = 1
+SAMPLER = Sampler()  # S of §5.4: 150 samples starting in [400, 850]
+
+
+def dense_head(in_features: int) -> nn.Sequential:
+    """D of §5.4: fully connected 200-100-100-50-50 ReLU, 2 linear outputs (b, d)."""
+    layers, width = [], in_features
+    for units in HEAD_UNITS:
+        layers += [nn.Linear(width, units), nn.ReLU()]
+        width = units
+    layers.append(nn.Linear(width, 2))
+    return nn.Sequential(*layers)
+
+
+def time_cnn(n_sensors: int) -> nn.Sequential:
+    """The Time-CNN feature extractor of §5.4.1 (no padding; sigmoid; average pooling over 3)."""
+    return nn.Sequential(
+        nn.Conv1d(n_sensors, 6, 7),
+        nn.Sigmoid(),
+        nn.AvgPool1d(3),
+        nn.Conv1d(6, 12, 7),
+        nn.Sigmoid(),
+        nn.AvgPool1d(3),
+        nn.Flatten(),
+    )
+
+
+def spectral_cnn() -> nn.Sequential:
+    """The 2-D CNN of §5.4.4 on U_K: zero padding keeps n x n through both convolutions, one max pool."""
+    return nn.Sequential(
+        nn.Conv2d(1, 6, 7, padding=3),
+        nn.Sigmoid(),
+        nn.Conv2d(6, 12, 7, padding=3),
+        nn.Sigmoid(),
+        nn.MaxPool2d(3),
+        nn.Flatten(),
+    )
+
+
+def input_shape(kind: str, n_sensors: int, length: int, library_size: int) -> tuple[int, ...]:
+    """Shape of one sample after the non-parametric part of F."""
+    if kind == "time_cnn":
+        return (n_sensors, length)
+    if kind == "direct_mode":
+        return (3 * n_sensors + 6,)
+    if kind == "mode_kernel":
+        return (3 * library_size,)
+    if kind == "spectral_image":
+        return (1, n_sensors, n_sensors)
+    raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+
+
+class EstimatorNet(nn.Module):
+    """Standardise the input, apply the parametric part of F (if any) and D, scale to metres."""
+
+    def __init__(self, kind: str, n_sensors: int, length: int, library_size: int = 0):
+        super().__init__()
+        shape = input_shape(kind, n_sensors, length, library_size)
+        if kind == "time_cnn":
+            self.extractor = time_cnn(n_sensors)
+        elif kind == "spectral_image":
+            self.extractor = spectral_cnn()
+        else:
+            self.extractor = nn.Identity()
+        with torch.no_grad():
+            width = self.extractor(torch.zeros((1, *shape))).shape[1]
+        self.head = dense_head(width)
+        self.feature_width = int(width)
+        self.register_buffer("in_mean", torch.zeros(shape))
+        self.register_buffer("in_std", torch.ones(shape))
+        self.register_buffer("out_mean", torch.zeros(2))
+        self.register_buffer("out_std", torch.ones(2))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        z = self.extractor((x - self.in_mean) / self.in_std)
+        return self.head(z) * self.out_std + self.out_mean
+
+    def fit_scaling(self, kind: str, x: np.ndarray, y: np.ndarray) -> None:
+        """Input mean/std per feature (per sensor for the Time-CNN) and target mean/std from training data."""
+        axes = (0, 2) if kind == "time_cnn" else (0,)
+        mean = x.mean(axis=axes, keepdims=True)[0]
+        std = x.std(axis=axes, keepdims=True)[0]
+        std = np.where(std < 1e-9, 1.0, std)  # constant features (e.g. angle(lambda_1) = 0) stay as they are
+        self.in_mean.copy_(torch.as_tensor(np.broadcast_to(mean, self.in_mean.shape).copy(), dtype=torch.float32))
+        self.in_std.copy_(torch.as_tensor(np.broadcast_to(std, self.in_std.shape).copy(), dtype=torch.float32))
+        self.out_mean.copy_(torch.as_tensor(y.mean(axis=0), dtype=torch.float32))
+        self.out_std.copy_(torch.as_tensor(np.maximum(y.std(axis=0), 1e-6), dtype=torch.float32))
+
+
+def mode_library(runs: list[Run], sampler: Sampler) -> np.ndarray:
+    """Omega of §5.4.3: sorted modes [phi_1 phi_2 phi_3] of each training run's whole span, (K, n, 3)."""
+    return np.stack([dmd.sort_modes(dmd.exact_dmd(sampler.span(r))).modes for r in runs])
+
+
+def window_features(kind: str, window: np.ndarray, library: np.ndarray | None = None) -> np.ndarray:
+    """The non-parametric part of F for one window (n, L) of gauge pressures [Pa]."""
+    if kind == "time_cnn":
+        if not np.all(np.isfinite(window)):
+            raise ValueError("window contains non-finite values")
+        return np.asarray(window, dtype=float)
+    if kind == "direct_mode":
+        return dmd.surface_features(window)
+    if kind == "mode_kernel":
+        if library is None:
+            raise ValueError("mode_kernel needs the mode library Omega")
+        return dmd.mode_similarity(dmd.sort_modes(dmd.exact_dmd(window)).modes, library).ravel()
+    if kind == "spectral_image":
+        return dmd.operator_spectrum(window)[None]
+    raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+
+
+def batch_features(kind: str, windows: np.ndarray, library: np.ndarray | None = None) -> np.ndarray:
+    """window_features for a stack (k, n, L), as float32 (k, ...)."""
+    if kind == "time_cnn":
+        return np.asarray(windows, dtype=np.float32)
+    return np.stack([window_features(kind, w, library) for w in windows]).astype(np.float32)
+
+
+class ObstacleEstimator:
+    """A trained estimator: the network, and the mode library for mode_kernel."""
+
+    def __init__(self, kind: str, net: EstimatorNet, n_sensors: int, length: int, library=None, meta=None):
+        if kind not in KINDS:
+            raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+        self.kind, self.net, self.n_sensors, self.length = kind, net.eval(), n_sensors, length
+        self.library = library
+        self.meta = dict(meta or {})
+
+    def check_window(self, window: np.ndarray) -> None:
+        shape = (self.n_sensors, self.length)
+        if np.shape(window) != shape:
+            raise ValueError(f"window must have shape {shape} (sensors, samples), got {np.shape(window)}")
+
+    def predict(self, windows: np.ndarray) -> np.ndarray:
+        """(b_p, d_p) [m] for windows (k, n, L) of gauge pressures [Pa] (eq. 5.31)."""
+        windows = np.asarray(windows, dtype=float)
+        if windows.ndim != 3:
+            raise ValueError(f"windows must have shape (k, {self.n_sensors}, {self.length}), got {windows.shape}")
+        for w in windows[:1]:
+            self.check_window(w)
+        x = batch_features(self.kind, windows, self.library)
+        return self.predict_features(x)
+
+    def predict_features(self, x: np.ndarray) -> np.ndarray:
+        with torch.no_grad():
+            return self.net(torch.as_tensor(x, dtype=torch.float32)).numpy().astype(float)
+
+    def save(self, path: str | Path) -> None:
+        lib = np.zeros((0,)) if self.library is None else self.library
+        torch.save(
+            {
+                "format": FORMAT,
+                "kind": self.kind,
+                "n_sensors": self.n_sensors,
+                "length": self.length,
+                "library_real": torch.as_tensor(np.real(lib).copy()),
+                "library_imag": torch.as_tensor(np.imag(lib).copy()),
+                "state_dict": self.net.state_dict(),
+                "meta": json.dumps(self.meta),
+            },
+            path,
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> ObstacleEstimator:
+        path = Path(path)
+        if not path.is_file():
+            raise FileNotFoundError(f"no estimator file {path}")
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+        if blob.get("format") != FORMAT:
+            raise ValueError(f"{path}: estimator format {blob.get('format')!r}, expected {FORMAT}")
+        kind = blob["kind"]
+        lib = blob["library_real"].numpy() + 1j * blob["library_imag"].numpy()
+        library = lib if kind == "mode_kernel" else None
+        net = EstimatorNet(kind, blob["n_sensors"], blob["length"], 0 if library is None else len(library))
+        net.load_state_dict(blob["state_dict"])
+        return cls(kind, net, blob["n_sensors"], blob["length"], library, json.loads(blob["meta"]))
+
+
+def mse(predicted: np.ndarray, targets: np.ndarray) -> float:
+    """Eq. 5.33 averaged over samples: mean of (b_p - b)^2 + (d_p - d)^2 [m^2]."""
+    return float(np.mean(np.sum((np.asarray(predicted) - np.asarray(targets)) ** 2, axis=1)))
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Training of §5.4.5; defaults are the dissertation's, max_epochs is a cap of ours."""
+
+    runs: int = 10
+    n_train: int = 3600
+    n_val: int = 400
+    batch_size: int = 50
+    lr: float = 1e-3
+    min_epochs: int = 200
+    stop_factor: float = 1.3
+    max_epochs: int = 600
+    seed: int = 0
+
+    def __post_init__(self):
+        if self.runs < 1 or self.n_train < 1 or self.n_val < 1 or self.batch_size < 1:
+            raise ValueError(f"runs, n_train, n_val and batch_size must be >= 1, got {self}")
+        if not (self.lr > 0 and self.stop_factor >= 1.0 and 0 <= self.min_epochs <= self.max_epochs):
+            raise ValueError(f"need lr > 0, stop_factor >= 1 and 0 <= min_epochs <= max_epochs, got {self}")
+
+
+@dataclass
+class TrainResult:
+    """The best run's estimator and what every run did."""
+
+    estimator: ObstacleEstimator
+    best_run: int
+    min_val_loss: list[float] = field(default_factory=list)  # L_min,i [m^2]
+    epochs: list[int] = field(default_factory=list)
+    curves: list[list[float]] = field(default_factory=list)  # validation loss per epoch, per run
+    seconds: float = 0.0
+
+
+def _run_once(kind, xt, yt, xv, yv, n_sensors, length, library_size, config: TrainConfig, run: int, log):
+    torch.manual_seed(int(np.random.SeedSequence([config.seed, run, 17]).generate_state(1)[0]))
+    net = EstimatorNet(kind, n_sensors, length, library_size)
+    net.fit_scaling(kind, xt, yt)
+    opt = torch.optim.Adam(net.parameters(), lr=config.lr)
+    xt_t, yt_t = torch.as_tensor(xt), torch.as_tensor(yt, dtype=torch.float32)
+    xv_t, yv_t = torch.as_tensor(xv), torch.as_tensor(yv, dtype=torch.float32)
+    gen = torch.Generator().manual_seed(int(run))
+    best, best_state, curve = np.inf, None, []
+    for epoch in range(1, config.max_epochs + 1):
+        net.train()
+        order = torch.randperm(len(xt_t), generator=gen)
+        for i in range(0, len(order), config.batch_size):
+            idx = order[i : i + config.batch_size]
+            loss = ((net(xt_t[idx]) - yt_t[idx]) ** 2).sum(dim=1).mean()  # eq. 5.33 per batch
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+        net.eval()
+        with torch.no_grad():
+            lv = float(((net(xv_t) - yv_t) ** 2).sum(dim=1).mean())
+        curve.append(lv)
+        if lv < best:
+            best, best_state = lv, {k: v.clone() for k, v in net.state_dict().items()}
+        elif epoch >= config.min_epochs and lv > config.stop_factor * best:
+            break  # overtrained (§5.4.5)
+    net.load_state_dict(best_state)
+    if log:
+        log(f"{kind} run {run}: {len(curve)} epochs, min validation loss {best:.5f}")
+    return net.eval(), best, curve
+
+
+def train(
+    kind: str,
+    data: ObstacleDataset,
+    config: TrainConfig = TrainConfig(),
+    sampler: Sampler = SAMPLER,
+    log=None,
+) -> TrainResult:
+    """Train config.runs estimators of one kind and keep the one of least validation loss (eqs. 5.34-5.35)."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    t_start = time.monotonic()
+    library = mode_library(data.train, sampler) if kind == "mode_kernel" else None
+    n_sensors = data.train[0].pressure.shape[1]
+    result = None
+    for run in range(config.runs):
+        # Training and validation windows are drawn afresh for every run (§5.4.5).
+        rng = np.random.default_rng([config.seed, run])
+        wt = sampler.sample(data.train, config.n_train, rng)
+        wv = sampler.sample(data.val, config.n_val, rng)
+        xt, xv = batch_features(kind, wt.pressure, library), batch_features(kind, wv.pressure, library)
+        lib_size = 0 if library is None else len(library)
+        net, best, curve = _run_once(
+            kind, xt, wt.targets, xv, wv.targets, n_sensors, sampler.length, lib_size, config, run, log
+        )
+        if result is None:
+            est = ObstacleEstimator(kind, net, n_sensors, sampler.length, library)
+            result = TrainResult(est, 0)
+        elif best < min(result.min_val_loss):
+            result.estimator = ObstacleEstimator(kind, net, n_sensors, sampler.length, library)
+            result.best_run = run
+        result.min_val_loss.append(best)
+        result.epochs.append(len(curve))
+        result.curves.append(curve)
+    result.seconds = time.monotonic() - t_start
+    return result
+
+
+def testing_windows(data: ObstacleDataset, sampler: Sampler = SAMPLER, count: int = 760, seed: int = 5) -> Windows:
+    """The testing dataset: count realisations of S(E), drawn once with a fixed seed (§5.4.5)."""
+    return sampler.sample(data.test, count, np.random.default_rng(seed))
+
+
+def baseline_mse(data: ObstacleDataset, windows: Windows) -> float:
+    """Loss of always predicting the mean (b, d) of the training runs."""
+    mean = np.mean([[r.b, r.d] for r in data.train], axis=0)
+    return mse(np.broadcast_to(mean, windows.targets.shape), windows.targets)
+
+
+def model_path(folder: str | Path, kind: str) -> Path:
+    return Path(folder) / f"obstacle_{kind}.pt"
+
+
+def shipped_folder() -> Path:
+    """The package's models/ folder (installed with the package; --symlink-install points at the source)."""
+    return Path(__file__).resolve().parent / "models"
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description="train the estimators of §5.4 on the obstacle dataset")
+    parser.add_argument("--kinds", default="all", help=f"comma-separated subset of {KINDS}, or all")
+    parser.add_argument("--runs", type=int, default=TrainConfig.runs)
+    parser.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
+    parser.add_argument("--min-epochs", type=int, default=TrainConfig.min_epochs)
+    parser.add_argument("--seed", type=int, default=TrainConfig.seed)
+    parser.add_argument("--out", default=str(shipped_folder()), help="folder for obstacle_<kind>.pt and the manifest")
+    parser.add_argument("--cache", default=DatasetConfig.cache_dir, help="dataset cache folder")
+    parser.add_argument("--duration", type=float, default=DatasetConfig.duration)
+    parser.add_argument("--curves", default="out/koopman/training_curves.json")
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+    kinds = KINDS if args.kinds == "all" else tuple(k.strip() for k in args.kinds.split(","))
+    config = TrainConfig(runs=args.runs, max_epochs=args.max_epochs, min_epochs=args.min_epochs, seed=args.seed)
+    dconfig = replace(DatasetConfig(), cache_dir=args.cache, duration=args.duration)
+    data = generate(dconfig)
+    test = testing_windows(data)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    manifest_path = out / "obstacle_manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"estimators": {}}
+    curves = {}
+    for kind in kinds:
+        res = train(kind, data, config, log=lambda s: print(s, file=sys.stderr, flush=True))
+        est = res.estimator
+        score = mse(est.predict(test.pressure), test.targets)
+        est.meta = {"kind": kind, "best_run": res.best_run, "test_mse": score}
+        est.save(model_path(out, kind))
+        manifest["estimators"][kind] = {
+            "file": model_path(out, kind).name,
+            "best_run": res.best_run,
+            "min_val_loss": res.min_val_loss,
+            "epochs": res.epochs,
+            "test_mse": score,
+            "train_seconds": round(res.seconds, 1),
+        }
+        curves[kind] = res.curves
+        print(json.dumps({"kind": kind, "test_mse": score, "best_val": min(res.min_val_loss)}), flush=True)
+    manifest.update(
+        {
+            "seed": args.seed,
+            "command": "python -m fish_sensing.obstacle_estimators " + shlex.join(argv or sys.argv[1:]),
+            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "train_config": asdict(config),
+            "dataset": asdict(dconfig),
+            "baseline_mse": baseline_mse(data, test),
+            "torch": torch.__version__,
+        }
+    )
+    manifest_path.write_text(json.dumps(manifest, indent=1) + "\n")
+    Path(args.curves).parent.mkdir(parents=True, exist_ok=True)
+    previous = json.loads(Path(args.curves).read_text()) if Path(args.curves).is_file() else {}
+    Path(args.curves).write_text(json.dumps(previous | curves))
+
+
+if __name__ == "__main__":
+    main()
