@@ -1,0 +1,119 @@
+"""Actor and critic of §2.5.2: dense networks of 5 hidden layers x 40 ReLU units, linear output.
+
+The actor maps the state s = (u, omega, theta_e, u_t) to an unbounded action a; the torque applied
+is tau = tau_m tanh(a / tau_m) with tau_m = 4, which smoothly bounds it. The critic maps (s, a) to
+Q(s, a). The dissertation's text gives input sizes 3 and 4, but its state has four components, so
+the actor takes 4 inputs and the critic 5.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+STATE_NAMES = ("u", "omega", "theta_e", "u_t")
+STATE_DIM = len(STATE_NAMES)
+TAU_MAX = 4.0
+
+
+@dataclass(frozen=True)
+class NetConfig:
+    hidden_layers: int = 5
+    hidden_units: int = 40
+    tau_max: float = TAU_MAX
+
+
+def _mlp(n_in: int, cfg: NetConfig) -> nn.Sequential:
+    layers: list[nn.Module] = []
+    width = n_in
+    for _ in range(cfg.hidden_layers):
+        layers += [nn.Linear(width, cfg.hidden_units), nn.ReLU()]
+        width = cfg.hidden_units
+    layers.append(nn.Linear(width, 1))
+    return nn.Sequential(*layers)
+
+
+def attenuate(a, tau_max: float = TAU_MAX):
+    """tau = tau_m tanh(a / tau_m): the bounded torque of an action (tensor or array)."""
+    if isinstance(a, torch.Tensor):
+        return tau_max * torch.tanh(a / tau_max)
+    return tau_max * np.tanh(np.asarray(a, dtype=float) / tau_max)
+
+
+class Actor(nn.Module):
+    """mu(s): (B, 4) states -> (B,) actions a (before attenuation)."""
+
+    def __init__(self, cfg: NetConfig = NetConfig()):
+        super().__init__()
+        self.cfg = cfg
+        self.net = _mlp(STATE_DIM, cfg)
+
+    def forward(self, s: torch.Tensor) -> torch.Tensor:
+        return self.net(s).squeeze(-1)
+
+    def torque(self, s: torch.Tensor) -> torch.Tensor:
+        """The bounded torque tau_m tanh(mu(s) / tau_m)."""
+        return attenuate(self.forward(s), self.cfg.tau_max)
+
+
+class Critic(nn.Module):
+    """Q(s, a): (B, 4) states and (B,) actions -> (B,) values."""
+
+    def __init__(self, cfg: NetConfig = NetConfig()):
+        super().__init__()
+        self.cfg = cfg
+        self.net = _mlp(STATE_DIM + 1, cfg)
+
+    def forward(self, s: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat((s, a.unsqueeze(-1)), dim=-1)).squeeze(-1)
+
+
+def make_pair(seed: int, cfg: NetConfig = NetConfig()) -> tuple[Actor, Critic]:
+    """A freshly initialised actor and critic; the same seed gives the same weights."""
+    gen_state = torch.random.get_rng_state()
+    torch.manual_seed(seed)
+    try:
+        return Actor(cfg), Critic(cfg)
+    finally:
+        torch.random.set_rng_state(gen_state)
+
+
+def save_actor(actor: Actor, path: str | Path, manifest: dict | None = None) -> None:
+    """Save the actor's weights (torch state dict + config) and, if given, a JSON manifest beside it."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    torch.save({"config": asdict(actor.cfg), "state_dict": actor.state_dict()}, path)
+    if manifest is not None:
+        path.with_suffix(".json").write_text(json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+
+
+def load_actor(path: str | Path) -> Actor:
+    """Load an actor saved by :func:`save_actor`; ValueError says what is wrong with the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"actor file {str(path)!r} does not exist")
+    try:
+        blob = torch.load(path, map_location="cpu", weights_only=True)
+        actor = Actor(NetConfig(**blob["config"]))
+        actor.load_state_dict(blob["state_dict"])
+    except Exception as err:  # torch raises pickle, zip and key errors for foreign files
+        raise ValueError(f"actor file {path.name} is not a saved fish_control actor: {err}") from None
+    actor.eval()
+    return actor
+
+
+def copy_actor(actor: Actor) -> Actor:
+    out = Actor(actor.cfg)
+    out.load_state_dict(actor.state_dict())
+    return out
+
+
+def copy_critic(critic: Critic) -> Critic:
+    out = Critic(critic.cfg)
+    out.load_state_dict(critic.state_dict())
+    return out

@@ -1,0 +1,178 @@
+"""The pure_pursuit node: nav_msgs/Path + body kinematics in, fish_msgs/PursuitTarget out (§2.5).
+
+Subscribes ``path`` (nav_msgs/Path, transient-local, so a path published once before the node
+started still arrives) and ``kinematics`` (fish_msgs/BodyKinematics, sensor-data QoS); publishes
+``pursuit`` (fish_msgs/PursuitTarget) once per kinematics sample, stamped with the sample's time.
+nav_msgs/Path carries no speeds: the target speed is piecewise constant along the path's arc
+length, set by the parameters ``speeds`` [BL/s] and ``speed_breaks`` (fractions of the path
+length where the next speed begins). A path file (``path_file``: CSV x,y,speed or YAML, in body
+lengths) replaces the topic when set. An empty, one-point or non-finite path is refused with a
+reason and the previous path is kept. Lengths on the wire are metres: body_length [m] converts.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from geometry_msgs.msg import Point
+from nav_msgs.msg import Path
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
+
+from fish_control import paths
+from fish_control.pure_pursuit import PurePursuit
+from fish_msgs.msg import BodyKinematics, PursuitTarget
+from fish_sim.nodes.common import float_param, spin_node, text_param
+
+LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def speed_problem(speeds, breaks) -> str | None:
+    """Why the speed profile (speeds [BL/s], breaks as length fractions) is inconsistent, or None."""
+    speeds, breaks = list(speeds), list(breaks)
+    if len(speeds) != len(breaks) + 1:
+        return f"speeds needs one more value than speed_breaks, got {len(speeds)} speeds and {len(breaks)} breaks"
+    if any(not math.isfinite(s) or s < 0.0 for s in speeds):
+        return f"speeds must be finite and non-negative, got {speeds}"
+    if any(not (0.0 < b < 1.0) for b in breaks) or any(b2 <= b1 for b1, b2 in zip(breaks, breaks[1:])):
+        return f"speed_breaks must increase strictly inside (0, 1), got {breaks}"
+    return None
+
+
+def profile_speeds(points: np.ndarray, speeds, breaks) -> np.ndarray:
+    """Per-point speeds of the profile on a polyline (n, 2)."""
+    s = np.concatenate(([0.0], np.cumsum(np.linalg.norm(np.diff(points, axis=0), axis=1))))
+    frac = s / max(float(s[-1]), 1e-12)
+    return np.asarray(speeds, dtype=float)[np.searchsorted(np.asarray(breaks, dtype=float), frac, side="right")]
+
+
+class PurePursuitNode(Node):
+    """Pure-pursuit guidance for the torque policy."""
+
+    def __init__(self, **kwargs):
+        super().__init__("pure_pursuit", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        self.declare_parameter(
+            "sight_horizon", 10.0, float_param("sight horizon d [body lengths] (§2.5: 10)", 0.01, 1e4)
+        )
+        self.declare_parameter("body_length", 1.0, float_param("body length [m] (sleigh: 1)", 1e-4, 1e3))
+        self.declare_parameter(
+            "speeds", [1.0], ParameterDescriptor(description="target speeds [BL/s], one more than speed_breaks")
+        )
+        self.declare_parameter(
+            "speed_breaks",
+            [0.0],
+            ParameterDescriptor(description="fractions of the path length where the next speed starts; [0.0] = none"),
+        )
+        self.declare_parameter("path_file", "", text_param("path file in body lengths (CSV or YAML); '' = topic"))
+        self.pursuit: PurePursuit | None = None
+        self.refused_paths = 0
+        self.pub = self.create_publisher(PursuitTarget, "pursuit", 10)
+        self.create_subscription(Path, "path", self._on_path, LATCHED)
+        self.create_subscription(BodyKinematics, "kinematics", self._on_kinematics, qos_profile_sensor_data)
+        reason = speed_problem(self._speeds(), self._breaks())
+        if reason is not None:
+            raise ValueError(f"pure_pursuit parameters: {reason}")
+        if self.get_parameter("path_file").value:
+            reason = self._load_file(self.get_parameter("path_file").value)
+            if reason is not None:
+                raise ValueError(reason)
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+    # --- parameters ---------------------------------------------------------------------
+    def _speeds(self, changes=None) -> list[float]:
+        v = (changes or {}).get("speeds", self.get_parameter("speeds").value)
+        return [float(x) for x in v]
+
+    def _breaks(self, changes=None) -> list[float]:
+        v = [float(x) for x in (changes or {}).get("speed_breaks", self.get_parameter("speed_breaks").value)]
+        return [] if v == [0.0] else v
+
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        changes = {p.name: p.value for p in params}
+        for k, v in changes.items():
+            if isinstance(v, float) and not math.isfinite(v):
+                return SetParametersResult(successful=False, reason=f"{k} must be finite, got {v}")
+        try:
+            reason = speed_problem(self._speeds(changes), self._breaks(changes))
+        except (TypeError, ValueError) as err:
+            reason = f"speeds and speed_breaks must be lists of numbers: {err}"
+        if reason is not None:
+            return SetParametersResult(successful=False, reason=reason)
+        if changes.get("path_file"):
+            try:
+                paths.load(changes["path_file"])
+            except ValueError as err:
+                return SetParametersResult(successful=False, reason=str(err))
+        if {"sight_horizon", "body_length"} & set(changes) and self.pursuit is not None:
+            return SetParametersResult(
+                successful=False, reason="sight_horizon and body_length change only before a path is loaded"
+            )
+        return SetParametersResult(successful=True)
+
+    # --- path ---------------------------------------------------------------------------
+    def _load_file(self, file: str) -> str | None:
+        try:
+            ref = paths.load(file).scaled(self.get_parameter("body_length").value)
+        except ValueError as err:
+            return f"path file refused: {err}"
+        self._use(ref)
+        return None
+
+    def _use(self, ref: paths.RefPath) -> None:
+        L = self.get_parameter("body_length").value
+        self.pursuit = PurePursuit(ref, self.get_parameter("sight_horizon").value * L)
+        self.get_logger().info(f"following path {ref.name!r}: {len(ref.points)} points, {ref.length:.2f} m")
+
+    def _on_path(self, msg: Path) -> None:
+        if self.get_parameter("path_file").value:
+            self.get_logger().warn("path topic ignored: path_file is set")
+            return
+        pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
+        reason = paths.path_problem(pts)
+        if reason is None:
+            L = self.get_parameter("body_length").value
+            spd = profile_speeds(pts, self._speeds(), self._breaks()) * L
+            try:
+                self._use(paths.RefPath(pts, spd, msg.header.frame_id or "path"))
+                self._frame = msg.header.frame_id
+                return
+            except ValueError as err:
+                reason = str(err)
+        self.refused_paths += 1
+        keep = "keeping the previous path" if self.pursuit is not None else "no path yet"
+        self.get_logger().warn(f"path refused: {reason}; {keep}")
+
+    # --- kinematics ---------------------------------------------------------------------
+    def _on_kinematics(self, msg: BodyKinematics) -> None:
+        if self.pursuit is None:
+            self.get_logger().warn("no path yet: nothing to pursue", throttle_duration_sec=5.0)
+            return
+        if not all(math.isfinite(v) for v in (msg.x, msg.y, msg.heading)):
+            self.get_logger().warn(
+                f"non-finite kinematics (x={msg.x}, y={msg.y}, heading={msg.heading}) skipped",
+                throttle_duration_sec=1.0,
+            )
+            return
+        r = self.pursuit.update(msg.x, msg.y, msg.heading)
+        out = PursuitTarget()
+        out.header.stamp = msg.header.stamp
+        out.header.frame_id = getattr(self, "_frame", "") or msg.header.frame_id or "odom"
+        out.target_heading = r.target_heading
+        out.heading_error = r.heading_error
+        out.target_speed = r.target_speed
+        out.target_point = Point(x=r.target_point[0], y=r.target_point[1], z=0.0)
+        out.target_index = r.target_index
+        out.progress = r.progress
+        out.cross_track_error = r.cross_track_error
+        out.path_complete = r.path_complete
+        self.pub.publish(out)
+
+
+def main(args=None) -> None:
+    spin_node(PurePursuitNode, args)
+
+
+if __name__ == "__main__":
+    main()

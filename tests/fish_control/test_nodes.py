@@ -1,0 +1,151 @@
+"""The pure_pursuit and dpg_policy nodes in process: topics, QoS, refusals and failsafes."""
+
+import math
+
+import pytest
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rclpy.parameter import Parameter
+from rclpy.qos import qos_profile_sensor_data
+
+from fish_control import networks
+from fish_control.nodes.dpg_policy import DpgPolicyNode
+from fish_control.nodes.pure_pursuit import LATCHED, PurePursuitNode
+from fish_msgs.msg import BodyKinematics, PursuitTarget, TorqueCommand
+
+
+def _path(points, frame="odom"):
+    msg = Path()
+    msg.header.frame_id = frame
+    for x, y in points:
+        p = PoseStamped()
+        p.header.frame_id = frame
+        p.pose.position.x, p.pose.position.y = float(x), float(y)
+        msg.poses.append(p)
+    return msg
+
+
+def _kin(x=0.0, y=0.0, heading=0.0, u=0.5, omega=0.1, sec=1):
+    k = BodyKinematics()
+    k.header.frame_id = "odom"
+    k.header.stamp.sec = sec
+    k.x, k.y, k.heading, k.u, k.omega = x, y, heading, u, omega
+    return k
+
+
+def test_pure_pursuit_gets_a_path_published_before_it_started_and_answers_kinematics(ros):
+    probe = ros.node("probe")
+    path_pub = probe.create_publisher(Path, "/fish/path", LATCHED)
+    path_pub.publish(_path([(x, 0.0) for x in range(0, 60)]))  # latched: before the node exists
+    node = ros.add(
+        PurePursuitNode(
+            context=ros.context,
+            parameter_overrides=[Parameter("speeds", value=[1.0, 2.0]), Parameter("speed_breaks", value=[0.5])],
+        )
+    )
+    got = []
+    probe.create_subscription(PursuitTarget, "/fish/pursuit", got.append, 10)
+    kin_pub = probe.create_publisher(BodyKinematics, "/fish/kinematics", qos_profile_sensor_data)
+    assert ros.spin_until(lambda: node.pursuit is not None, 5.0)
+
+    def _send():
+        kin_pub.publish(_kin(x=0.0, y=2.0, sec=7))
+        return bool(got)
+
+    assert ros.spin_until(_send, 5.0)
+    msg = got[-1]
+    assert msg.header.stamp.sec == 7
+    assert msg.target_index == 10 and msg.target_speed == 1.0
+    assert msg.cross_track_error == pytest.approx(2.0)
+    assert msg.heading_error == pytest.approx(math.atan2(-2.0, 10.0))
+
+
+@pytest.mark.parametrize(
+    "points, why",
+    [([], "empty"), ([(1.0, 1.0)], "one point"), ([(0.0, 0.0), (float("nan"), 1.0)], "not finite")],
+)
+def test_bad_path_is_refused_and_the_previous_one_kept(ros, points, why, caplog):
+    node = ros.add(PurePursuitNode(context=ros.context))
+    probe = ros.node("probe")
+    pub = probe.create_publisher(Path, "/fish/path", LATCHED)
+    pub.publish(_path([(0, 0), (50, 0)]))
+    assert ros.spin_until(lambda: node.pursuit is not None, 5.0)
+    good = node.pursuit
+    pub.publish(_path(points))
+    assert ros.spin_until(lambda: node.refused_paths == 1, 5.0)
+    assert node.pursuit is good
+
+
+def test_inconsistent_speed_profile_is_refused_with_a_reason(ros):
+    node = ros.add(PurePursuitNode(context=ros.context))
+    result = node.set_parameters([Parameter("speeds", value=[1.0, 2.0])])[0]
+    assert not result.successful and "one more value" in result.reason
+    ok = node.set_parameters_atomically([Parameter("speeds", value=[1.0, 2.0]), Parameter("speed_breaks", value=[0.3])])
+    assert ok.successful
+    bad = node.set_parameters([Parameter("path_file", value="/nonexistent/path.csv")])[0]
+    assert not bad.successful and "does not exist" in bad.reason
+
+
+@pytest.fixture
+def actor_file(tmp_path):
+    actor, _ = networks.make_pair(3)
+    f = tmp_path / "actor.pt"
+    networks.save_actor(actor, f)
+    return f
+
+
+def _policy(ros, actor_file, **params):
+    overrides = [Parameter("model_path", value=str(actor_file))] + [Parameter(k, value=v) for k, v in params.items()]
+    return ros.add(DpgPolicyNode(context=ros.context, parameter_overrides=overrides))
+
+
+def test_policy_without_kinematics_commands_zero_and_says_why(ros, actor_file):
+    node = _policy(ros, actor_file)
+    probe = ros.node("probe")
+    got = []
+    probe.create_subscription(TorqueCommand, "/fish/torque_cmd", got.append, 10)
+    assert ros.spin_until(lambda: len(got) >= 3, 5.0)
+    assert all(m.torque == 0.0 for m in got)
+    assert node.last_reason == "no kinematics yet"
+
+
+def test_policy_commands_the_actor_torque_at_10_hz_and_zero_on_stale_or_non_finite_input(ros, actor_file):
+    node = _policy(ros, actor_file, input_timeout=0.3)
+    probe = ros.node("probe")
+    got = []
+    probe.create_subscription(TorqueCommand, "/fish/torque_cmd", got.append, 10)
+    kin_pub = probe.create_publisher(BodyKinematics, "/fish/kinematics", qos_profile_sensor_data)
+    pur_pub = probe.create_publisher(PursuitTarget, "/fish/pursuit", 10)
+    target = PursuitTarget(target_heading=0.3, target_speed=1.0)
+    expected = node.policy.decide(0.5, 0.1, 0.0, 0.3, 1.0).torque
+    assert expected != 0.0 and abs(expected) < 4.0
+
+    def _feed():
+        kin_pub.publish(_kin())
+        pur_pub.publish(target)
+        return bool(got) and got[-1].torque == pytest.approx(expected)
+
+    assert ros.spin_until(_feed, 5.0)
+    n0 = len(got)
+    import time
+
+    t0 = time.monotonic()
+    ros.spin_until(lambda: False, 1.0)  # inputs go stale
+    rate = (len(got) - n0) / (time.monotonic() - t0)
+    assert 6.0 < rate < 14.0
+    assert got[-1].torque == 0.0 and node.last_reason == "no fresh kinematics"
+
+    def _feed_nan():
+        kin_pub.publish(_kin(u=float("nan")))
+        pur_pub.publish(target)
+        return node.last_reason is not None and "non-finite" in node.last_reason
+
+    assert ros.spin_until(_feed_nan, 5.0)
+    assert got[-1].torque == 0.0 and all(math.isfinite(m.torque) for m in got)
+
+
+def test_policy_refuses_a_bad_model_file(ros, tmp_path):
+    bad = tmp_path / "junk.pt"
+    bad.write_bytes(b"not a model")
+    with pytest.raises(Exception, match="junk.pt"):
+        DpgPolicyNode(context=ros.context, parameter_overrides=[Parameter("model_path", value=str(bad))])
