@@ -1,0 +1,134 @@
+"""Bring-up: configs, the CLI (crash reporting, SIGINT without orphans), composition in one process."""
+
+import math
+import re
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import yaml
+from rclpy.qos import qos_profile_sensor_data
+from std_srvs.srv import SetBool
+
+from fish_bringup.executables import resolve_executable
+from fish_bringup.graph_config import GraphConfigError, load_graph, parse_graph
+from fish_bringup.nodes.bringup import compose
+from fish_msgs.msg import BodyKinematics
+
+
+@pytest.mark.parametrize("name", ["demo", "wake_tunnel", "obstacle"])
+def test_shipped_configs_load(name):
+    config = load_graph(name)
+    assert config.name == name and config.nodes and config.expect_topics
+    assert all(n.parameters_file is None or n.parameters_file.is_file() for n in config.nodes)
+
+
+def test_demo_config_resolves_like_ros2_run():
+    config = load_graph("demo")
+    for spec in config.nodes:
+        assert resolve_executable(spec.package, spec.executable).is_file()
+    sim = config.node("simulator")
+    args = sim.ros_args()
+    assert "--params-file" in args and "start_paused:=true" in args
+    assert args[args.index("--params-file") + 1].endswith("fish_sim/config/sleigh.yaml")
+
+
+def test_bad_configs_are_refused_with_a_reason(tmp_path):
+    with pytest.raises(GraphConfigError, match="'package' is required"):
+        parse_graph({"nodes": [{"executable": "x"}]})
+    with pytest.raises(GraphConfigError, match="unknown key"):
+        parse_graph({"nodes": [{"package": "p", "executable": "x", "params": {}}]})
+    with pytest.raises(GraphConfigError, match="unique"):
+        parse_graph({"nodes": [{"package": "p", "executable": "x"}, {"package": "q", "executable": "x"}]})
+    with pytest.raises(GraphConfigError, match="does not exist"):
+        parse_graph({"nodes": [{"package": "p", "executable": "x", "parameters_file": "nope.yaml"}]}, tmp_path)
+    spec = parse_graph(
+        {
+            "nodes": [
+                {
+                    "package": "p",
+                    "executable": "x",
+                    "parameters": {"a": 1.5, "b": True, "c": [1, 2]},
+                    "remappings": {"in": "/y"},
+                }
+            ]
+        }
+    ).nodes[0]
+    assert spec.ros_args() == ["-r", "in:=/y", "-p", "a:=1.5", "-p", "b:=true", "-p", "c:=[1, 2]"]
+
+
+def _bringup(config_path, *extra):
+    return subprocess.Popen(
+        [sys.executable, "-m", "fish_bringup.nodes.bringup", str(config_path), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+
+
+def test_a_crashing_node_is_reported_with_its_exit_code(tmp_path):
+    config = {
+        "name": "crash",
+        "nodes": [
+            {"name": "simulator", "package": "fish_sim", "executable": "simulator", "parameters": {"scenario": "bogus"}}
+        ],
+        "expect_topics": ["/fish/kinematics"],
+    }
+    path = tmp_path / "crash.yaml"
+    path.write_text(yaml.safe_dump(config))
+    proc = _bringup(path, "--timeout", "60")
+    out, _ = proc.communicate(timeout=90)
+    assert proc.returncode == 1, out
+    assert "[bringup] node simulator exited with exit code 1" in out
+    assert "[simulator]" in out and "unknown scenario" in out  # the node's own lines, prefixed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().split(") ")[1][0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
+    proc = _bringup("demo", "--timeout", "60")
+    lines, pids = [], {}
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        if not line:
+            break
+        lines.append(line)
+        m = re.search(r"\[bringup\] started (\w+) \(.*pid (\d+)\)", line)
+        if m:
+            pids[m.group(1)] = int(m.group(2))
+        if "[bringup] graph demo is up" in line:
+            break
+    assert set(pids) == {"simulator", "gait"}, "".join(lines)
+    assert all(_alive(p) for p in pids.values())
+    proc.send_signal(signal.SIGINT)
+    out, _ = proc.communicate(timeout=60)
+    assert proc.returncode == 0, "".join(lines) + out
+    assert "stopped: simulator exit code 0, gait exit code 0" in out
+    assert not [name for name, pid in pids.items() if _alive(pid)]
+
+
+def test_compose_builds_the_same_graph_in_one_process(ros):
+    config = load_graph("demo")
+    nodes = compose(config, ros.context, ros.executor)
+    ros.nodes.extend(nodes)  # torn down by the fixture
+    sim, gait = nodes
+    assert sim.get_fully_qualified_name() == "/fish/simulator" and gait.get_fully_qualified_name() == "/fish/gait"
+    assert sim.get_parameter("start_paused").value is True and sim.get_parameter("real_time_factor").value == 10.0
+    assert math.isclose(gait.get_parameter("phase").value, math.pi / 2)  # from the gait's parameter file
+    received = []
+    probe = ros.node("probe")
+    probe.create_subscription(BodyKinematics, "/fish/kinematics", received.append, qos_profile_sensor_data)
+    pause = probe.create_client(SetBool, "/fish/pause")
+    assert ros.spin_until(pause.service_is_ready, 10.0)
+    future = pause.call_async(SetBool.Request(data=False))
+    assert ros.spin_until(future.done, 10.0) and future.result().success
+    assert ros.spin_until(lambda: received and received[-1].header.stamp.sec >= 1, 20.0)
