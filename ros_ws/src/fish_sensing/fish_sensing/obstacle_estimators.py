@@ -216,6 +216,108 @@ class ObstacleEstimator:
         return cls(kind, net, blob["n_sensors"], blob["length"], library, json.loads(blob["meta"]))
 
 
+@dataclass(frozen=True)
+class Estimate:
+    """One estimate from a window of the lateral line: (b, d) [m] and the window's exact DMD."""
+
+    t: float  # time of the window's last sample [s]
+    b: float
+    d: float
+    window_size: int
+    window_duration: float  # from the first to the last sample [s]
+    dmd: dmd.DMDResult
+
+
+class OnlineLocalizer:
+    """A sliding window over lateral-line samples that estimates (b, d) every `period` seconds.
+
+    Samples are time-stamped; the window restarts when time goes backwards, when a gap exceeds 1.5
+    sampling periods (a dropped sample would break the equal spacing DMD assumes) and after a
+    refused sample. Pressures enter as gauge values p - p_ambient, as in training.
+    """
+
+    def __init__(self, estimator: ObstacleEstimator, period: float):
+        self.estimator = estimator
+        self.period = self._check_period(period)
+        self.n, self.length = estimator.n_sensors, estimator.length
+        self._buf = np.empty((self.length, self.n))
+        self._times = np.empty(self.length)
+        self._count = 0  # samples in the window (saturates at length)
+        self._head = 0  # ring-buffer position of the next sample
+        self._last_estimate_t = -np.inf
+        self.restarts = 0
+
+    @staticmethod
+    def _check_period(period: float) -> float:
+        if not (np.isfinite(period) and period >= 0.0):
+            raise ValueError(f"period between estimates must be finite and >= 0 s, got {period}")
+        return float(period)
+
+    def set_period(self, period: float) -> None:
+        self.period = self._check_period(period)
+
+    def reset(self) -> None:
+        self._count, self._head, self._last_estimate_t = 0, 0, -np.inf
+
+    @property
+    def filled(self) -> int:
+        return self._count
+
+    def window(self) -> tuple[np.ndarray, np.ndarray]:
+        """The current window (n, count) of gauge pressures and its times (count,), oldest first."""
+        idx = (self._head - self._count + np.arange(self._count)) % self.length
+        return self._buf[idx].T.copy(), self._times[idx].copy()
+
+    def check(self, pressure) -> np.ndarray:
+        p = np.asarray(pressure, dtype=float)
+        if p.shape != (self.n,):
+            raise ValueError(f"pressure array has {p.size} values, the estimator expects {self.n} sensors")
+        if not np.all(np.isfinite(p)):
+            raise ValueError(
+                f"pressure array has non-finite values at sensors {np.flatnonzero(~np.isfinite(p)).tolist()}"
+            )
+        return p
+
+    def push(self, t: float, pressure, ambient: float = 0.0, sample_rate: float = 0.0) -> Estimate | None:
+        """Add a sample at t [s]; returns an estimate when the window is full and one is due.
+
+        Raises ValueError naming what is wrong for a wrongly sized or non-finite sample (or ambient);
+        the window then restarts.
+        """
+        try:
+            p = self.check(pressure)
+            if not np.isfinite(ambient) or not np.isfinite(t):
+                raise ValueError(f"time {t} and ambient pressure {ambient} must be finite")
+        except ValueError:
+            self.reset()
+            self.restarts += 1
+            raise
+        if self._count:
+            last = self._times[(self._head - 1) % self.length]
+            if t <= last or (sample_rate > 0.0 and t - last > 1.5 / sample_rate):
+                self.reset()
+                self.restarts += 1
+        self._buf[self._head] = p - ambient
+        self._times[self._head] = t
+        self._head = (self._head + 1) % self.length
+        self._count = min(self._count + 1, self.length)
+        if self._count < self.length or t - self._last_estimate_t < self.period - 1e-9:
+            return None
+        self._last_estimate_t = t
+        window, times = self.window()
+        return self.estimate(window, times)
+
+    def estimate(self, window: np.ndarray, times: np.ndarray) -> Estimate:
+        """Estimate (b, d) from a full window (n, length); the DMD is computed once and reused."""
+        result = dmd.exact_dmd(window)
+        if self.estimator.kind == "direct_mode":
+            features = dmd.feature_vector(dmd.sort_modes(result))[None].astype(np.float32)
+        else:
+            features = batch_features(self.estimator.kind, window[None], self.estimator.library)
+        b, d = self.estimator.predict_features(features)[0]
+        return Estimate(float(times[-1]), float(b), float(d), self.length, float(times[-1] - times[0]), result)
+
+
 def mse(predicted: np.ndarray, targets: np.ndarray) -> float:
     """Eq. 5.33 averaged over samples: mean of (b_p - b)^2 + (d_p - d)^2 [m^2]."""
     return float(np.mean(np.sum((np.asarray(predicted) - np.asarray(targets)) ** 2, axis=1)))

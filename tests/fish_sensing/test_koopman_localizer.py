@@ -1,0 +1,168 @@
+"""The koopman_localizer: OnlineLocalizer (no DDS) and the node in process, on SYNTHETIC data.
+
+A tiny direct-mode estimator is trained on the synthetic stand-in scenario
+(test_obstacle_synthetic.py); the node gets it through its model_path parameter.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+from test_obstacle_synthetic import register_synthetic
+
+from fish_sensing import dmd
+from fish_sensing import obstacle_dataset as od
+from fish_sensing import obstacle_estimators as oe
+
+
+@pytest.fixture(scope="module")
+def model_file(tmp_path_factory):
+    torch.set_num_threads(1)
+    folder = tmp_path_factory.mktemp("koopman")
+    config = od.DatasetConfig(
+        scenario=register_synthetic(), grid=3, n_val=2, n_test=0, duration=25.0, cache_dir=str(folder)
+    )
+    data = od.generate(config, processes=1, show_progress=False)
+    tiny = oe.TrainConfig(runs=1, n_train=400, n_val=100, min_epochs=10, max_epochs=10)
+    est = oe.train("direct_mode", data, tiny).estimator
+    path = folder / "obstacle_direct_mode.pt"
+    est.save(path)
+    return path
+
+
+def stream(b=6.3, d=0.35, seed=11, samples=400):
+    """(t, pressure, ambient) of the synthetic scenario at 40 Hz."""
+    from fish_sim import scenario as scenarios
+
+    sc = scenarios.get(register_synthetic())
+    model = sc.build(sc.validate({"b": b, "d": d}), seed)
+    out = []
+    for _ in range(samples):
+        model.step(0.0)
+        model.step(0.0)
+        s = model.lateral_line()
+        out.append((round(model.time, 9), s.pressure.copy(), s.ambient))
+    return out
+
+
+def test_online_localizer_estimates_each_due_window_like_the_offline_estimator(model_file):
+    est = oe.ObstacleEstimator.load(model_file)
+    loc = oe.OnlineLocalizer(est, period=0.25)
+    data = stream()
+    results = [(i, loc.push(t, p, amb, 40.0)) for i, (t, p, amb) in enumerate(data)]
+    got = [(i, e) for i, e in results if e is not None]
+    # The first estimate needs a full window; then one every 10 samples (0.25 s at 40 Hz).
+    assert [i for i, _ in got[:3]] == [149, 159, 169]
+    assert len(got) == 26
+    gauge = np.array([p - amb for _, p, amb in data])
+    for i, e in got:
+        window = gauge[i - 149 : i + 1].T
+        assert e.t == pytest.approx(data[i][0]) and e.window_size == 150
+        assert e.window_duration == pytest.approx(149 / 40)
+        np.testing.assert_allclose([e.b, e.d], est.predict(window[None])[0], rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(e.dmd.eigenvalues, dmd.exact_dmd(window).eigenvalues, atol=1e-10)
+
+
+def test_online_localizer_refuses_bad_samples_and_restarts_the_window(model_file):
+    loc = oe.OnlineLocalizer(oe.ObstacleEstimator.load(model_file), period=0.0)
+    data = stream(samples=320)
+    for t, p, amb in data[:100]:
+        assert loc.push(t, p, amb) is None
+    bad = data[100][1].copy()
+    bad[4] = math.nan
+    with pytest.raises(ValueError, match=r"non-finite values at sensors \[4\]"):
+        loc.push(data[100][0], bad, data[100][2])
+    with pytest.raises(ValueError, match="has 9 values, the estimator expects 10"):
+        loc.push(data[100][0], bad[:9], data[100][2])
+    assert loc.filled == 0 and loc.restarts == 2
+    out = [loc.push(t, p, amb) for t, p, amb in data[101:]]
+    assert all(e is None for e in out[:149]) and out[149] is not None and out[150] is not None  # period 0
+    # Time going backwards (a replayed bag restarting) and gaps restart the window too.
+    loc.push(data[0][0], data[0][1], data[0][2])
+    assert loc.filled == 1
+    loc.push(data[0][0] + 1.0, data[1][1], data[1][2], sample_rate=40.0)
+    assert loc.filled == 1
+    with pytest.raises(ValueError, match="period"):
+        loc.set_period(-1.0)
+
+
+def lateral_line_msg(t, p, amb):
+    from geometry_msgs.msg import Point
+
+    from fish_msgs.msg import LateralLine
+
+    msg = LateralLine()
+    sec = math.floor(t)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = int(sec), int(round((t - sec) * 1e9))
+    msg.header.frame_id = "base_link"
+    msg.pressure = [float(v) for v in p]
+    msg.variance = [0.0] * len(p)
+    msg.sensor_positions = [Point(x=float(i), y=0.0, z=0.0) for i in range(len(p))]
+    msg.ambient_pressure = float(amb)
+    msg.sample_rate = 40.0
+    return msg
+
+
+def make_node(ros, model_file, **params):
+    from rclpy.parameter import Parameter
+
+    from fish_sensing.nodes.koopman_localizer import KoopmanLocalizerNode
+
+    overrides = [Parameter("model_path", value=str(model_file))]
+    overrides += [Parameter(k, value=v) for k, v in params.items()]
+    return ros.add(KoopmanLocalizerNode(context=ros.context, parameter_overrides=overrides))
+
+
+def test_node_publishes_the_offline_estimates_and_survives_bad_input(ros, model_file):
+    from rclpy.qos import qos_profile_sensor_data
+
+    from fish_msgs.msg import LateralLine, ObstacleEstimate
+
+    node = make_node(ros, model_file, rate=2.0)
+    helper = ros.node("koopman_test")
+    pub = helper.create_publisher(LateralLine, "/fish/lateral_line", qos_profile_sensor_data)
+    got = []
+    helper.create_subscription(ObstacleEstimate, "/fish/obstacle", got.append, 10)
+    assert ros.spin_until(lambda: pub.get_subscription_count() > 0 and helper.count_publishers("/fish/obstacle") > 0)
+
+    def send(msg):
+        before = node.stats["received"]
+        pub.publish(msg)
+        assert ros.spin_until(lambda: node.stats["received"] > before, timeout=2.0)
+
+    data = stream(samples=200)
+    send(lateral_line_msg(*data[0]))
+    send(lateral_line_msg(data[1][0], [math.nan] * 10, data[1][2]))  # refused: non-finite
+    send(lateral_line_msg(data[1][0], data[1][1][:7], data[1][2]))  # refused: 7 sensors
+    assert node.stats["refused"] == 2
+    for item in data[1:]:
+        send(lateral_line_msg(*item))
+    assert ros.spin_until(lambda: len(got) >= 3, timeout=3.0)
+    assert node.stats["published"] == len(got) == 3  # samples 150, 170, 190 of the restarted window
+    est = oe.ObstacleEstimator.load(model_file)
+    gauge = np.array([p - amb for _, p, amb in data])
+    for msg, last in zip(got, (150, 170, 190)):
+        assert msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9 == pytest.approx(data[last][0], abs=1e-6)
+        window = gauge[last - 149 : last + 1].T
+        np.testing.assert_allclose([msg.b, msg.d], est.predict(window[None])[0], rtol=1e-6, atol=1e-6)
+        lam = dmd.exact_dmd(window)
+        assert len(msg.eigenvalues_real) == len(msg.mode_magnitudes) == 10 and msg.window_size == 150
+        np.testing.assert_allclose(
+            np.array(msg.eigenvalues_real) + 1j * np.array(msg.eigenvalues_imag), lam.eigenvalues
+        )
+        np.testing.assert_allclose(msg.mode_magnitudes, np.abs(lam.amplitudes), rtol=1e-9)
+
+
+def test_node_parameters_are_checked(ros, model_file):
+    from rclpy.parameter import Parameter
+
+    node = make_node(ros, model_file)
+    bad = node.set_parameters([Parameter("rate", value=-1.0)])[0]
+    assert not bad.successful
+    nan = node.set_parameters([Parameter("rate", value=math.nan)])[0]
+    assert not nan.successful and "rate" in nan.reason
+    assert node.set_parameters([Parameter("rate", value=10.0)])[0].successful
+    assert node.localizer.period == pytest.approx(0.1)
+    with pytest.raises(ValueError, match="window_size = 100"):
+        make_node(ros, model_file, window_size=100)
