@@ -146,3 +146,21 @@ def test_save_load_and_the_two_network_classifier(data, tmp_path):
         WakeClassifier.load("tail", tmp_path)
     with pytest.raises(ValueError, match="need a"):
         WakeClassifier(nets["st"], nets["params"])
+
+
+def test_train_command_writes_loadable_models_and_a_manifest(tmp_path):
+    import json
+
+    out = tmp_path / "models"
+    argv = ["--scenario", register(), "--small", "--duration", "50", "--cases", "head", "--restarts", "2"]
+    argv += ["--max-iterations", "2", "--train-per-run", "5", "--test-per-run", "5", "--processes", "1"]
+    argv += ["--cache", str(tmp_path / "cache"), "--out", str(out)]
+    assert wake_classifier._train_command(argv) == 0
+    manifest = json.loads((out / "wake_manifest.json").read_text())
+    assert manifest["seed"] == 0 and "--restarts 2" in manifest["command"] and manifest["date"]
+    assert set(manifest["models"]) == {"head/params", "head/st"}
+    entry = manifest["models"]["head/st"]
+    assert len(entry["restarts"]) == 2 and "test" in entry["restarts"][0]
+    clf = WakeClassifier.load("head", out)
+    assert clf.channels == ("head",)
+    assert manifest["dataset"]["scenario"] == "synthetic_wake"

@@ -234,8 +234,14 @@ def selection_score(scores: dict[str, float], heads: tuple[str, ...]) -> float:
     return float(np.mean([scores[h] for h in heads]))
 
 
-def train_best_of_k(data: CaseData, task: str, cfg: TrainConfig = TrainConfig(), log=None) -> TrainResult:
-    """K networks from random weights (seeds derived from cfg.seed), the best on a large validation draw."""
+def train_best_of_k(
+    data: CaseData, task: str, cfg: TrainConfig = TrainConfig(), log=None, test: WindowSet | None = None
+) -> TrainResult:
+    """K networks from random weights (seeds derived from cfg.seed), the best on a large validation draw.
+
+    With test windows, each restart's test scores are recorded too (the spread of Fig. 4.11); they
+    play no part in the choice.
+    """
     t0 = time.perf_counter()
     spec = make_spec(data, task)
     per_run = max(1, cfg.select_windows // len(data.series))
@@ -245,6 +251,8 @@ def train_best_of_k(data: CaseData, task: str, cfg: TrainConfig = TrainConfig(),
         seed = int(np.random.SeedSequence([cfg.seed, 2, k]).generate_state(1)[0])
         net, rec = train_once(data, spec, cfg, seed)
         rec["selection"] = evaluate(net, select)
+        if test is not None:
+            rec["test"] = evaluate(net, test)
         key = (selection_score(rec["selection"], spec.heads), -rec["selection"]["loss"])
         records.append(rec)
         if log is not None:
@@ -252,6 +260,11 @@ def train_best_of_k(data: CaseData, task: str, cfg: TrainConfig = TrainConfig(),
         if best_key is None or key > best_key:
             best, best_key, best_k = net, key, k
     return TrainResult(best, best_k, records, time.perf_counter() - t0)
+
+
+def report_windows(data: CaseData, per_run: int = 200, seed: int = 0) -> WindowSet:
+    """The seeded draw of test windows on which results are reported (training and bench share it)."""
+    return data.draw("test", per_run, np.random.default_rng([seed, 3]))
 
 
 # --- files --------------------------------------------------------------------------------
@@ -326,3 +339,98 @@ class WakeClassifier:
         """One window (n_inputs, window) [rad/s]."""
         p = self.predict_batch(np.asarray(window, dtype=np.float32)[None])
         return WakePrediction(self.labels, {k: v[0] for k, v in p.items()})
+
+
+# --- command line: train and ship ---------------------------------------------------------
+
+
+def _train_command(argv=None) -> int:
+    """Generate (or load) the dataset, train every data case's two networks, write models + manifest."""
+    import argparse
+    import datetime
+    import hashlib
+    import platform
+    import sys
+
+    from fish_sensing import wake_cases
+    from fish_sensing.wake_dataset import DatasetConfig, generate, small_config
+
+    ap = argparse.ArgumentParser(prog="python -m fish_sensing.wake_classifier", description=_train_command.__doc__)
+    ap.add_argument("--cases", nargs="+", default=list(wake_cases.CASE_NAMES), choices=wake_cases.CASE_NAMES)
+    ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
+    ap.add_argument("--restarts", type=int, default=TrainConfig.restarts, help="K, networks per data case and task")
+    ap.add_argument("--max-iterations", type=int, default=TrainConfig.max_iterations)
+    ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
+    ap.add_argument("--seed", type=int, default=0, help="seed of the dataset and of the training")
+    ap.add_argument("--distances", type=float, nargs="+", default=None, help="subset of D [m]")
+    ap.add_argument("--duration", type=float, default=DatasetConfig.duration, help="recorded seconds per run")
+    ap.add_argument("--transient", type=float, default=DatasetConfig.transient)
+    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--scenario", default="wake_tunnel", help="scenario of the fish_sim registry")
+    ap.add_argument("--small", action="store_true", help="the small test grid of wake_dataset.small_config")
+    ap.add_argument("--train-per-run", type=int, default=TrainConfig.train_per_run)
+    ap.add_argument("--cache", type=Path, default=None, help="dataset cache folder (default out/wake_dataset)")
+    ap.add_argument("--test-per-run", type=int, default=200)
+    ap.add_argument("--out", type=Path, default=shipped_model_dir())
+    args = ap.parse_args(argv)
+    torch.set_num_threads(1)
+
+    body_cases = tuple(dict.fromkeys(wake_cases.get(c).body_case for c in args.cases))
+    ds_kwargs = dict(
+        scenario=args.scenario, body_cases=body_cases, duration=args.duration, transient=args.transient, seed=args.seed
+    )
+    if args.distances:
+        ds_kwargs["distances"] = tuple(args.distances)
+    ds_config = small_config(**ds_kwargs) if args.small else DatasetConfig(**ds_kwargs)
+    t0 = time.perf_counter()
+    dataset = generate(ds_config, args.cache, processes=args.processes)
+    gen_s = time.perf_counter() - t0
+    cfg = TrainConfig(
+        restarts=args.restarts,
+        max_iterations=args.max_iterations,
+        batch_size=args.batch_size,
+        train_per_run=args.train_per_run,
+        seed=args.seed,
+    )
+    manifest_path = args.out / "wake_manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"models": {}}
+    for case in args.cases:
+        data = CaseData(dataset, wake_cases.get(case))
+        test = report_windows(data, args.test_per_run, args.seed)
+        for task in args.tasks:
+            res = train_best_of_k(data, task, cfg, log=lambda m: print(m, flush=True), test=test)
+            path = args.out / model_filename(case, task)
+            save(res.net, path)
+            entry = {
+                "file": path.name,
+                "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                "dataset_digest": ds_config.digest(),
+                "best_restart": res.best_restart,
+                "test": evaluate(res.net, test),
+                "train_seconds": round(res.seconds, 1),
+                "restarts": [{k: v for k, v in r.items() if k != "history"} for r in res.restarts],
+                "validation_history": [r["history"] for r in res.restarts],
+            }
+            manifest["models"][f"{case}/{task}"] = entry
+            print(f"{case}/{task}: test {entry['test']} ({res.seconds:.0f} s)", flush=True)
+    manifest.update(
+        {
+            "seed": args.seed,
+            "command": "python -m fish_sensing.wake_classifier " + " ".join(argv if argv is not None else sys.argv[1:]),
+            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "dataset": asdict(ds_config),
+            "dataset_generation_seconds": round(gen_s, 1),
+            "train_config": asdict(cfg),
+            "test_per_run": args.test_per_run,
+            "cache": str(args.cache) if args.cache else None,
+            "torch": torch.__version__,
+            "python": platform.python_version(),
+        }
+    )
+    args.out.mkdir(parents=True, exist_ok=True)
+    manifest_path.write_text(json.dumps(manifest, indent=1, default=str) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_train_command())
