@@ -21,7 +21,7 @@ from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fish_msgs.msg import LateralLine, ObstacleEstimate
 from fish_sensing.obstacle_estimators import ObstacleEstimator, OnlineLocalizer, model_path, shipped_folder
@@ -89,7 +89,10 @@ class KoopmanLocalizerNode(Node):
         self._rate_warned = False
 
         self.pub = self.create_publisher(ObstacleEstimate, "obstacle", QoSProfile(depth=10))
-        self.create_subscription(LateralLine, "lateral_line", self._on_lateral_line, qos_profile_sensor_data)
+        # Best effort like the sensor-data profile, with a history deep enough for a busy machine:
+        # a dropped sample is caught as a gap in the stamps and restarts the window.
+        sensor = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+        self.create_subscription(LateralLine, "lateral_line", self._on_lateral_line, sensor)
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"{self.estimator.kind} estimator from {path}: {self.estimator.n_sensors} sensors, "
