@@ -174,7 +174,8 @@ class PanelFlow:
         self.step_index = 0
         self.kin: list[Kinematics] | None = None
         self.surfaces: list[Surface] | None = None
-        self._shed: list[dict | None] = [None] * len(bodies)
+        self._shed: list[dict] = []
+        self._last_shed = None
         self.reflected = 0
         self.prev_kin: list[Kinematics] | None = None
         self.prev_surfaces: list[Surface] | None = None
@@ -210,154 +211,158 @@ class PanelFlow:
               shed: bool = True) -> list[Surface]:
         """Solve the flow for body kinematics ``kin`` at the current wake.
 
-        ``steady=True`` applies the steady Kutta condition (equal trailing-edge speeds) and sheds nothing;
-        otherwise the unsteady pressure Kutta condition over the step ``dt`` is used and each shedding
-        body gets a new shed panel; ``shed=False`` keeps every circulation fixed (initial state).  Returns the per-body surfaces (also kept in ``self.surfaces``).
+        ``steady=True`` applies the steady Kutta condition (equal speeds on the two panels at each lifting
+        body's first sharp edge) and sheds nothing; otherwise every shedding edge gets a new shed panel
+        whose circulation follows from the unsteady pressure Kutta condition over the step ``dt``, the
+        body's uniform vortex density taking up minus the shed circulation (Kelvin);
+        ``shed=False`` keeps every circulation fixed (initial state).
         """
         P = self.params
         nb = len(self.bodies)
         start, end, mid, t, n, length, lu, st, bn, bt = self._assemble(kin)
         Nt = len(length)
-        vb = np.vstack([_body_velocity_at(mid[self._offsets[b]:self._offsets[b + 1]], k.pose, k.velocity)
-                        for b, k in enumerate(kin)])
+        off = self._offsets
+        vb = np.vstack([_body_velocity_at(mid[off[b]:off[b + 1]], k.pose, k.velocity) for b, k in enumerate(kin)])
         ext = self.U[None, :] - vb
         if len(self.wake):
             ext = ext + blob_velocity(mid, self.wake.positions, self.wake.gammas, P.blob_radius)
         rhs0 = -(ext * n).sum(axis=1)
         wt0 = (ext * t).sum(axis=1)
         lifting = [b for b in range(nb) if self.bodies[b].lifting]
-        free = [b for b in lifting if (self.bodies[b].shedding and not steady and shed)]
-        # columns: one per lifting body, response to its gamma (with the matching shed panel if shedding)
-        cols_n = np.zeros((Nt, len(lifting)))
-        cols_t = np.zeros((Nt, len(lifting)))
-        new_shed: list[dict | None] = [None] * nb
-        for c, b in enumerate(lifting):
-            cols_n[:, c] = bn[:, b]
-            cols_t[:, c] = bt[:, b]
-            if b in free:
-                sh = self._new_shed_panel(b, kin[b], dt)
-                new_shed[b] = sh
-                s_, _ = panel_influence(mid, sh["start"][None], sh["end"][None], sh["dir"][None],
-                                        np.array([sh["length"]]))
-                wv = np.column_stack([-s_[:, 0, 1], s_[:, 0, 0]]) / sh["length"]  # unit circulation
-                wn = (wv * n).sum(axis=1)
-                wtt = (wv * t).sum(axis=1)
-                L = self.bodies[b].outline.perimeter
-                gold = self.bodies[b].circulation
-                cols_n[:, c] -= L * wn
-                cols_t[:, c] -= L * wtt
-                rhs0 -= gold * wn
-                wt0 += gold * wtt
-        rhs = np.column_stack([rhs0, -cols_n])
-        sig = sla.lu_solve(lu, rhs)
+        gam_old = {b: self.bodies[b].circulation / self.bodies[b].outline.perimeter for b in lifting}
+        # unknowns: steady -> gamma of each lifting body; unsteady -> circulation shed at each sharp edge
+        if steady:
+            unknowns = [(b, self.bodies[b].outline.edges[0]) for b in lifting]
+        else:
+            unknowns = [(b, v) for b in lifting if self.bodies[b].shedding and shed for v in self.bodies[b].outline.edges]
+        cols_n = np.zeros((Nt, len(unknowns)))
+        cols_t = np.zeros((Nt, len(unknowns)))
+        for b in lifting:
+            if steady:
+                continue
+            rhs0 -= gam_old[b] * bn[:, b]
+            wt0 += gam_old[b] * bt[:, b]
+        new_shed: list[dict] = []
+        for c, (b, v) in enumerate(unknowns):
+            if steady:
+                cols_n[:, c] = bn[:, b]
+                cols_t[:, c] = bt[:, b]
+                continue
+            sh = self._new_shed_panel(b, v, kin[b], dt)
+            new_shed.append(sh)
+            s_, _ = panel_influence(mid, sh["start"][None], sh["end"][None], sh["dir"][None], np.array([sh["length"]]))
+            wv = np.column_stack([-s_[:, 0, 1], s_[:, 0, 0]]) / sh["length"]  # shed panel of unit circulation
+            L = self.bodies[b].outline.perimeter
+            cols_n[:, c] = (wv * n).sum(axis=1) - bn[:, b] / L
+            cols_t[:, c] = (wv * t).sum(axis=1) - bt[:, b] / L
+        sig = sla.lu_solve(lu, np.column_stack([rhs0, -cols_n]))
         wt_all = st @ sig
         wt_all[:, 0] += wt0
         wt_all[:, 1:] += cols_t
-        # disturbance tangential velocity for the surface potential: w_t + (v_b - U) . t
         dist0 = wt_all[:, 0] + ((vb - self.U[None, :]) * t).sum(axis=1)
         phis = []
         for b in range(nb):
-            s = slice(self._offsets[b], self._offsets[b + 1])
-            d = np.column_stack([dist0[s], wt_all[s, 1:]])
-            phis.append(path_potential(d, length[s]))
-        # Kutta: gamma per lifting body
-        g = np.array([self.bodies[b].circulation / self.bodies[b].outline.perimeter for b in lifting])
-        if lifting:
-            te0 = np.array([self._offsets[b] for b in lifting])
-            te1 = np.array([self._offsets[b + 1] - 1 for b in lifting])
-            A0, A1 = wt_all[te0, 0], wt_all[te1, 0]
-            B0, B1 = wt_all[te0, 1:], wt_all[te1, 1:]
-            g_lin = np.linalg.solve(B0 + B1, -(A0 + A1))
+            sl = slice(off[b], off[b + 1])
+            phis.append(path_potential(np.column_stack([dist0[sl], wt_all[sl, 1:]]), length[sl]))
+        x = np.zeros(len(unknowns))
+        if unknowns:
+            i_before = np.array([off[b] + (v - 1) % self.bodies[b].outline.n_panels for b, v in unknowns])
+            i_after = np.array([off[b] + v for b, v in unknowns])
             if steady:
-                g = g_lin
-            elif free:
-                g = self._kutta_newton(lifting, free, g, g_lin, phis, wt_all, vb, te0, te1, dt)
-        coef = np.concatenate([[1.0], g])
+                # equal speeds leaving the edge: w(before) + w(after) = 0
+                Aw = wt_all[i_before] + wt_all[i_after]
+                x = np.linalg.solve(Aw[:, 1:], -Aw[:, 0])
+            else:
+                x = self._kutta_newton(unknowns, phis, wt_all, vb, i_before, i_after, dt)
+        coef = np.concatenate([[1.0], x])
         sigma = sig @ coef
         w_t = wt_all @ coef
+        gam_new = {}
+        for b in lifting:
+            if steady:
+                gam_new[b] = float(x[[u[0] for u in unknowns].index(b)])
+            else:
+                shed_b = sum(x[c] for c, u in enumerate(unknowns) if u[0] == b)
+                gam_new[b] = gam_old[b] - shed_b / self.bodies[b].outline.perimeter
+        if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(w_t)) and np.all(np.isfinite(x))):
+            raise SimulationDiverged(f"non-finite panel solution at t={self.time:.6g} s")
         surfaces = []
         for b in range(nb):
-            s = slice(self._offsets[b], self._offsets[b + 1])
-            phi = phis[b] @ coef
-            gam = 0.0
-            if self.bodies[b].lifting:
-                gam = float(g[lifting.index(b)])
-            surfaces.append(Surface(mid[s], n[s], t[s], length[s], sigma[s], gam, w_t[s], vb[s], phi))
-        if not np.all(np.isfinite(sigma)) or not np.all(np.isfinite(w_t)):
-            raise SimulationDiverged(f"non-finite panel solution at t={self.time:.6g} s")
-        # commit: circulation bookkeeping and shed strengths
+            sl = slice(off[b], off[b + 1])
+            surfaces.append(Surface(mid[sl], n[sl], t[sl], length[sl], sigma[sl], gam_new.get(b, 0.0), w_t[sl], vb[sl],
+                                    phis[b] @ coef))
         for b in lifting:
-            L = self.bodies[b].outline.perimeter
-            newc = float(g[lifting.index(b)]) * L
-            if new_shed[b] is not None:
-                new_shed[b]["gamma"] = self.bodies[b].circulation - newc
-            self.bodies[b].circulation = newc
+            self.bodies[b].circulation = gam_new[b] * self.bodies[b].outline.perimeter
+        for sh, g in zip(new_shed, x):
+            sh["gamma"] = float(g)
         self._shed = new_shed
+        self._last_shed = x
         self.prev_kin, self.prev_surfaces = self.kin, self.surfaces
         self.kin = kin
         self.surfaces = surfaces
         self._panels = (start, end, t, length)
         return surfaces
 
-    def _kutta_newton(self, lifting, free, g, g_lin, phis, wt_all, vb, te0, te1, dt):
-        """Newton iterations on the unsteady pressure Kutta condition p(TE lower) = p(TE upper)."""
+    def _kutta_newton(self, unknowns, phis, wt_all, vb, i_before, i_after, dt):
+        """Newton iterations on the unsteady pressure Kutta condition: equal pressure on the two panels
+        at every shedding edge (pressure from eq. 1, quadratic in the shed circulations)."""
         P = self.params
-        fidx = [lifting.index(b) for b in free]
-        g = np.array(g, dtype=float)
-        g[fidx] = g_lin[fidx]
         U = self.U
-        # constant parts of p/rho at the two trailing-edge panels
-        cv = np.zeros(len(lifting))
-        phi0 = np.zeros((len(lifting), 1 + len(lifting)))
-        phi1 = np.zeros_like(phi0)
-        old = np.zeros(len(lifting))
-        for c, b in enumerate(lifting):
-            i0, i1 = te0[c], te1[c]
-            v0, v1 = vb[i0], vb[i1]
+        off = self._offsets
+        nu = len(unknowns)
+        # start from equal speeds leaving each edge (the steady Kutta condition), which picks the root of
+        # the quadratic that belongs to a small shed circulation
+        Aw = wt_all[i_before] + wt_all[i_after]
+        x = np.linalg.solve(Aw[:, 1:], -Aw[:, 0])
+        cv = np.zeros(nu)
+        ph_b = np.zeros((nu, 1 + nu))
+        ph_a = np.zeros((nu, 1 + nu))
+        old = np.zeros(nu)
+        for c, (b, _v) in enumerate(unknowns):
+            ib, ia = i_before[c], i_after[c]
+            v0, v1 = vb[ib], vb[ia]
             cv[c] = 0.5 * (v0 @ v0 - v1 @ v1) - (v0 - v1) @ U
             ph = phis[b]
-            phi0[c] = ph[0]
-            phi1[c] = ph[-1]
+            jb, ja = ib - off[b], ia - off[b]
+            ph_b[c] = ph[jb]
+            ph_a[c] = ph[ja]
             if self.surfaces is not None:
                 prev = self.surfaces[b].phi
-                old[c] = prev[0] - prev[-1]
+                old[c] = prev[jb] - prev[ja]
             else:
-                old[c] = phi0[c] @ np.concatenate([[1.0], g]) - phi1[c] @ np.concatenate([[1.0], g])
-        A0, A1 = wt_all[te0], wt_all[te1]
+                old[c] = (ph_b[c] - ph_a[c])[0]
+        Ab, Aa = wt_all[i_before], wt_all[i_after]
+        dph = ph_b - ph_a
         for _ in range(P.kutta_iterations):
-            coef = np.concatenate([[1.0], g])
-            w0, w1 = A0 @ coef, A1 @ coef
-            dphi = (phi0 - phi1) @ coef
-            res = -(dphi - old) / dt - 0.5 * (w0 * w0 - w1 * w1) + cv
-            jac = -(phi0[:, 1:] - phi1[:, 1:]) / dt - (w0[:, None] * A0[:, 1:] - w1[:, None] * A1[:, 1:])
-            r = res[fidx]
-            J = jac[np.ix_(fidx, fidx)]
-            dg = np.linalg.solve(J, -r)
-            g[fidx] += dg
-            if np.all(np.abs(dg) <= P.kutta_tol * (1.0 + np.abs(g[fidx]))):
+            coef = np.concatenate([[1.0], x])
+            wb_, wa_ = Ab @ coef, Aa @ coef
+            res = -(dph @ coef - old) / dt - 0.5 * (wb_ * wb_ - wa_ * wa_) + cv
+            jac = -dph[:, 1:] / dt - (wb_[:, None] * Ab[:, 1:] - wa_[:, None] * Aa[:, 1:])
+            dx = np.linalg.solve(jac, -res)
+            x = x + dx
+            if np.all(np.abs(dx) <= P.kutta_tol * (1.0 + np.abs(x))):
                 break
-        else:
-            if not np.all(np.isfinite(g)):
-                raise SimulationDiverged(f"Kutta iteration did not converge at t={self.time:.6g} s")
-        return g
+        if not np.all(np.isfinite(x)):
+            raise SimulationDiverged(f"Kutta iteration did not converge at t={self.time:.6g} s")
+        return x
 
-    def _new_shed_panel(self, b: int, kin: Kinematics, dt: float) -> dict:
-        """Shed panel leaving the trailing edge along the relative flow of the previous solve."""
-        body = self.bodies[b]
-        o = body.outline
+    def _new_shed_panel(self, b: int, v: int, kin: Kinematics, dt: float) -> dict:
+        """Shed panel leaving sharp edge ``v`` of body ``b`` along the relative flow of the previous solve."""
+        o = self.bodies[b].outline
         R = rotation(kin.pose[2])
-        te = R @ o.trailing_edge + kin.pose[:2]
-        bis = o.te_bisector
+        te = R @ o.vertices[v] + kin.pose[:2]
+        bis = o.edge_bisector(v)
         d_body = bis.copy()
         speed = 0.0
         if self.surfaces is not None and self.kin is not None:
             s = self.surfaces[b]
-            wvec = 0.5 * (s.w_t[0] * s.tangent[0] + s.w_t[-1] * s.tangent[-1])
+            j0 = (v - 1) % o.n_panels
+            wvec = 0.5 * (s.w_t[j0] * s.tangent[j0] + s.w_t[v] * s.tangent[v])
             wb = rotation(self.kin[b].pose[2]).T @ wvec
             speed = float(np.hypot(*wb))
             if speed > 1e-9:
                 cand = wb / speed
-                # keep the panel in the wedge behind the trailing edge
+                # keep the panel in the wedge behind the edge
                 c = float(cand @ bis)
                 if c < 0.5:
                     perp = cand - c * bis
@@ -365,10 +370,10 @@ class PanelFlow:
                     perp = perp / pn if pn > 1e-12 else np.zeros(2)
                     cand = 0.5 * bis + np.sqrt(0.75) * perp
                 d_body = cand
-        lmin = 0.25 * min(o.length[0], o.length[-1])
+        lmin = 0.25 * min(o.length[(v - 1) % o.n_panels], o.length[v])
         ln = max(speed * dt, lmin)
         d = R @ d_body
-        return {"start": te, "end": te + ln * d, "dir": d, "length": ln, "gamma": 0.0}
+        return {"start": te, "end": te + ln * d, "dir": d, "length": ln, "gamma": 0.0, "body": b, "vertex": v}
 
     # ------------------------------------------------------------------ wake
     def velocity(self, points: np.ndarray, include_shed: bool = True) -> np.ndarray:
@@ -382,7 +387,7 @@ class PanelFlow:
             u += panel_velocity(points, start, t, length, sigma, gam)
             if include_shed:
                 for sh in self._shed:
-                    if sh is not None and sh["gamma"] != 0.0:
+                    if sh["gamma"] != 0.0:
                         _, v = panel_influence(points, sh["start"][None], sh["end"][None], sh["dir"][None],
                                                np.array([sh["length"]]))
                         u += v[:, 0, :] * (sh["gamma"] / sh["length"])
@@ -399,10 +404,9 @@ class PanelFlow:
         ends inside a body by less than ``reflect_depth`` is put back outside through the nearest panel;
         a deeper one stops the simulation.
         """
-        for b, sh in enumerate(self._shed):
-            if sh is not None:
-                self.wake.append(0.5 * (sh["start"] + sh["end"]), sh["gamma"], b, self.step_index)
-        self._shed = [None] * len(self.bodies)
+        for sh in self._shed:
+            self.wake.append(0.5 * (sh["start"] + sh["end"]), sh["gamma"], sh["body"], self.step_index)
+        self._shed = []
         w = self.wake
         if len(w):
             pos = w.positions
@@ -486,7 +490,7 @@ class PanelFlow:
     def _merge(self):
         P = self.params
         w = self.wake
-        nshed = max(1, sum(1 for b in self.bodies if b.shedding))
+        nshed = max(1, sum(len(b.outline.edges) for b in self.bodies if b.shedding))
         cap = P.max_vortices * nshed
         while len(w) > cap:
             far = np.ones(len(w), dtype=bool)
@@ -522,5 +526,5 @@ class PanelFlow:
     def total_circulation(self) -> float:
         """Bound plus wake (plus pending shed) circulation in m^2/s; zero by Kelvin's theorem."""
         tot = sum(b.circulation for b in self.bodies) + float(self.wake.gammas.sum())
-        tot += sum(sh["gamma"] for sh in self._shed if sh is not None)
+        tot += sum(sh["gamma"] for sh in self._shed)
         return tot

@@ -21,13 +21,14 @@ from .errors import finite, positive
 class Outline:
     """A panelled closed body outline in its body frame.
 
-    ``vertices`` (N, 2) in metres, counter-clockwise; ``lifting`` marks a body with a sharp trailing
-    edge at vertex 0 that carries a uniform vortex strength and sheds a wake.
+    ``vertices`` (N, 2) in metres, counter-clockwise; ``lifting`` marks a body that carries a uniform
+    vortex strength and sheds a wake from its sharp ``edges`` (vertex indices; vertex 0 by default).
     """
 
     vertices: np.ndarray
     lifting: bool = False
     name: str = "body"
+    edges: tuple = ()
     start: np.ndarray = field(init=False, repr=False)
     end: np.ndarray = field(init=False, repr=False)
     mid: np.ndarray = field(init=False, repr=False)
@@ -48,6 +49,13 @@ class Outline:
         if signed_area(v) <= 0.0:
             raise ValueError(f"{self.name}.vertices must be counter-clockwise with positive area")
         t = d / ln[:, None]
+        edges = tuple(int(e) for e in self.edges)
+        if self.lifting and not edges:
+            edges = (0,)
+        if any(e < 0 or e >= len(v) for e in edges) or len(set(edges)) != len(edges):
+            raise ValueError(f"{self.name}.edges must be distinct vertex indices, got {self.edges!r}")
+        object.__setattr__(self, "edges", edges)
+        object.__setattr__(self, "lifting", bool(edges))
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "start", a)
         object.__setattr__(self, "end", b)
@@ -71,11 +79,16 @@ class Outline:
 
     @property
     def te_bisector(self) -> np.ndarray:
-        """Unit vector leaving the trailing edge, halfway between the two trailing-edge panels."""
-        d = -self.tangent[0] + self.tangent[-1]
+        """Unit vector leaving the trailing edge (vertex 0), halfway between the two trailing-edge panels."""
+        return self.edge_bisector(0)
+
+    def edge_bisector(self, v: int) -> np.ndarray:
+        """Unit vector leaving vertex ``v`` outwards, halfway between its two panels."""
+        a, b = self.tangent[(v - 1) % self.n_panels], self.tangent[v]
+        d = a - b
         n = np.hypot(*d)
         if n < 1e-12:
-            d = self.normal[0] + self.normal[-1]
+            d = self.normal[(v - 1) % self.n_panels] + self.normal[v]
             n = np.hypot(*d)
         return d / n
 
@@ -272,8 +285,12 @@ def circle(radius: float = 1.0, n_panels: int = 128) -> Outline:
     return Outline(radius * np.column_stack([np.cos(nu), np.sin(nu)]), lifting=False, name="circle")
 
 
-def rectangle(width: float = 0.1, height: float = 1.0, n_per_side: int = 12) -> Outline:
-    """Rectangle (bluff plate) of given width (x) and height (y), panels clustered at the corners; non-lifting."""
+def rectangle(width: float = 0.1, height: float = 1.0, n_per_side: int = 12, shed_from: str = "") -> Outline:
+    """Rectangle (bluff plate) of given width (x) and height (y), panels clustered at the corners.
+
+    ``shed_from="+x"`` (or "-x") makes it lifting with its two corners on that side as sharp shedding
+    edges (a plate facing a stream from the other side); the default is non-lifting.
+    """
     width = positive("width", width)
     height = positive("height", height)
     if n_per_side < 2:
@@ -282,4 +299,8 @@ def rectangle(width: float = 0.1, height: float = 1.0, n_per_side: int = 12) -> 
     w, h = 0.5 * width, 0.5 * height
     corners = np.array([[-w, -h], [w, -h], [w, h], [-w, h]])
     pts = [corners[k] + s[:, None] * (corners[(k + 1) % 4] - corners[k]) for k in range(4)]
-    return Outline(np.vstack(pts), lifting=False, name="rectangle")
+    n = n_per_side
+    edges = {"": (), "+x": (n, 2 * n), "-x": (0, 3 * n)}
+    if shed_from not in edges:
+        raise ValueError(f"shed_from must be '', '+x' or '-x', got {shed_from!r}")
+    return Outline(np.vstack(pts), lifting=bool(edges[shed_from]), name="rectangle", edges=edges[shed_from])

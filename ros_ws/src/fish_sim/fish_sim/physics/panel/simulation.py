@@ -155,9 +155,8 @@ class Simulation:
         pos = [self.flow.wake.positions]
         gam = [self.flow.wake.gammas]
         for sh in self.flow._shed:
-            if sh is not None:
-                pos.append(0.5 * (sh["start"] + sh["end"])[None])
-                gam.append(np.array([sh["gamma"]]))
+            pos.append(0.5 * (sh["start"] + sh["end"])[None])
+            gam.append(np.array([sh["gamma"]]))
         return np.vstack(pos), np.concatenate(gam)
 
     def surface_pressure(self, b: int = 0) -> np.ndarray:
