@@ -1,0 +1,40 @@
+# The training curriculum of §2.5.1 (fish_control.curriculum), sized for a shared 2-core machine.
+# Values the dissertation gives are marked (seed); the rest are this project's choices.
+/**:
+  ros__parameters:
+    seed: 7
+    surrogate: low_speed            # sleigh preset of §2.4 for the sleigh stages (seed: both were used)
+    pretrain:
+      duration: 100.0               # [s] one trajectory of eq. 2.12 (seed)
+      epochs: 5                     # (seed)
+      minibatch: 32
+    sleigh_dpg:
+      iterations: 1200              # DPG iterations on the sleigh (seed: until the reward levels off)
+      compare_iterations: 600       # the no-pre-training actor is trained this long, and compared at the same count
+      eval_every: 50                # greedy evaluation (u_t = 0.8, 1.5, 2.5; heading 0) every this many iterations
+      updates_per_batch: 10         # n (seed)
+      trajectories_per_batch: 10    # m (seed)
+      episode_steps: 1000           # 100 s at 0.1 s
+      gamma: 0.99                   # (seed)
+      alpha: 0.1                    # seed 0.01; larger so that learning fits the time budget
+      alpha_off_iterations: 10      # (seed)
+      epsilon: 0.2                  # (seed)
+      sigma: 3.0                    # (seed)
+      sample_size: 1000             # (seed)
+      minibatch: 32                 # Keras Model.fit default
+      epochs: 5                     # (seed)
+      schedule_scale: 0.2           # u_t schedule thresholds (seed: 500, 1000, 1500, 2500) times this
+      heading_range: 1.0            # theta_target ~ U(-1, 1) rad per trajectory
+    swimmer:
+      scenario: swim                # registry scenario of the free swimmer (skipped while it does not exist)
+      body_length: 1.0              # [m] chord of the swimmer: states and targets in body lengths
+      trajectories: 6               # swimmer trajectories for transfer, and for the direct comparison (seed: 150)
+      updates_per_batch: 10         # n (seed)
+      episode_steps: 600            # 60 s at 0.1 s
+      sigma: 0.2                    # Gaussian exploration (seed)
+      fit_amplitudes: [1.0, 1.2]    # tau = A sin t runs of eq. 2.11 (seed)
+      fit_duration: 100.0           # [s] (seed)
+    evaluation:
+      speeds: [0.8, 1.5, 2.5]       # target speeds of Fig. 2.5 / 2.6 (seed)
+      sleigh_steps: 1000            # 100 s
+      swimmer_steps: 600            # 60 s

@@ -1,0 +1,393 @@
+"""The whole training curriculum of §2.5.1 in one command.
+
+    python -m fish_control.curriculum [--config config/curriculum.yaml] [--out out/control/curriculum]
+                                      [--stages sleigh,swimmer] [--ship]
+
+Stages: (1) supervised pre-training of the actor on eq. 2.12; (2) the modified DPG on a batch of
+sleighs, keeping the actor with the best greedy evaluation, and, for comparison, the same DPG
+from a random actor for `compare_iterations`; (3) when the simulator's registry has the swimmer
+scenario: the surrogate fit of eq. 2.11, the transfer of actor and critic to the swimmer with
+Gaussian exploration, and DPG on the swimmer alone from random weights with the same number of
+swimmer trajectories. Learning curves go to CSV and PNG in --out; the final actor goes to
+--out/actor.pt with a manifest (seed, command, date, scores, wall time), and with --ship also to
+the package (fish_control/models/actor.pt), which the dpg_policy node loads.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime as dt
+import json
+import math
+import os
+import shlex
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+import yaml
+
+from fish_control import dpg, envs, networks, pretrain
+from fish_control.policy import SHIPPED_ACTOR
+
+CONFIG = Path(__file__).resolve().parents[1] / "config" / "curriculum.yaml"
+
+
+@dataclass
+class StageCurve:
+    """Learning curve of one DPG stage: one row per iteration, greedy evaluations where done."""
+
+    name: str
+    rows: list[dict] = field(default_factory=list)
+
+    def write_csv(self, path: Path) -> None:
+        keys = sorted({k for r in self.rows for k in r}, key=lambda k: (k != "iteration", k))
+        with open(path, "w", newline="") as f:
+            w = csv.DictWriter(f, fieldnames=keys, restval="")
+            w.writeheader()
+            w.writerows(self.rows)
+
+
+def load_config(path: str | Path = CONFIG) -> dict:
+    """The curriculum parameters (``/**: ros__parameters:`` YAML form)."""
+    doc = yaml.safe_load(Path(path).read_text()) or {}
+    for node in doc.values():
+        if isinstance(node, dict) and "ros__parameters" in node:
+            return node["ros__parameters"]
+    raise ValueError(f"{path}: no ros__parameters section")
+
+
+def dpg_config(section: dict, exploration: dpg.Exploration, **over) -> dpg.DPGConfig:
+    keys = {f for f in dpg.DPGConfig.__dataclass_fields__} - {"exploration", "schedule"}
+    kwargs = {k: v for k, v in section.items() if k in keys}
+    kwargs.update(over)
+    scale = float(section.get("schedule_scale", 1.0))
+    return dpg.DPGConfig(exploration=exploration, schedule=dpg.scaled_schedule(dpg.SEED_SCHEDULE, scale), **kwargs)
+
+
+def sleigh_env_factory(preset: str, batch: int):
+    from fish_sim.physics.sleigh import preset as get_preset
+
+    p = get_preset(preset)
+    return lambda: envs.SleighBatchEnv(p, batch)
+
+
+def evaluate_sleigh(preset: str, actor: networks.Actor, speeds, steps: int) -> dict[float, float]:
+    """Greedy episode reward from rest at each target speed, heading 0, on the sleigh (one batch)."""
+    env = sleigh_env_factory(preset, len(speeds))()
+    ep = dpg.rollout(env, actor, 0.0, np.asarray(speeds, dtype=float), steps, None)
+    return {float(s): float(r) for s, r in zip(speeds, ep.episode_reward)}
+
+
+def evaluate_plant(make_env, actor: networks.Actor, speeds, steps: int) -> dict[float, tuple[float, float]]:
+    """Greedy (episode reward, reward per step) at each target speed, heading 0, on single-body plants."""
+    out = {}
+    for s in speeds:
+        ep = dpg.rollout(make_env(), actor, 0.0, float(s), steps, None)
+        out[float(s)] = (float(ep.episode_reward[0]), float(ep.reward_per_step[0]))
+    return out
+
+
+def swimmer_available(name: str) -> bool:
+    from fish_sim import scenario as scenarios
+
+    return name in scenarios.names()
+
+
+def _bar(total: int, desc: str, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, disable=not enabled, file=sys.stderr, dynamic_ncols=True)
+
+
+def train_stage(
+    name: str,
+    actor,
+    critic,
+    cfg: dpg.DPGConfig,
+    make_env,
+    iterations: int,
+    seed: int,
+    evaluate,
+    eval_every: int,
+    progress: bool,
+    checkpoints=(),
+):
+    """Run DPG for `iterations`, evaluating every `eval_every`; returns curve, best actor and its score,
+    and the evaluations at the requested checkpoint iterations."""
+    trainer = dpg.DPGTrainer(actor, critic, cfg, make_env, seed)
+    curve = StageCurve(name)
+    first = evaluate(actor)
+    best = (float(np.mean(list(first.values()))), networks.copy_actor(actor), networks.copy_critic(critic), 0)
+    curve.rows.append({"iteration": 0, **{f"eval_{k:g}": v for k, v in first.items()}})
+    at = {}
+    if 0 in checkpoints:
+        at[0] = first
+    bar = _bar(iterations, name, progress)
+    done = 0
+    while done < iterations:
+        k = min(eval_every, iterations - done)
+        trainer.train(k)
+        done += k
+        ev = evaluate(actor)
+        score = float(np.mean(list(ev.values())))
+        for e in trainer.log[-k:]:
+            curve.rows.append(
+                {
+                    "iteration": e.iteration + 1,
+                    "trajectories": e.trajectories,
+                    "explore_reward": e.explore_reward,
+                    "critic_loss": e.critic_loss,
+                    "actor_loss": e.actor_loss,
+                    "u_t_lo": e.u_t_lo,
+                    "u_t_hi": e.u_t_hi,
+                }
+            )
+        curve.rows[-1].update({f"eval_{s:g}": v for s, v in ev.items()}, eval_mean=score)
+        if score > best[0]:
+            best = (score, networks.copy_actor(actor), networks.copy_critic(critic), done)
+        if done in checkpoints:
+            at[done] = ev
+        bar.update(k)
+        bar.set_postfix(eval=f"{score:.0f}", best=f"{best[0]:.0f}", traj=trainer.trajectories)
+    bar.close()
+    return curve, best, at, trainer
+
+
+def plot_curves(curves: list[StageCurve], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(curves), figsize=(5 * len(curves), 3.6), squeeze=False)
+    for ax, c in zip(axes[0], curves):
+        it = [r["iteration"] for r in c.rows if "eval_mean" in r or r["iteration"] == 0]
+        keys = sorted({k for r in c.rows for k in r if k.startswith("eval_") and k != "eval_mean"})
+        for key in keys:
+            pts = [(r["iteration"], r[key]) for r in c.rows if key in r]
+            ax.plot(*zip(*pts), marker=".", label=f"u_t = {key[5:]}")
+        ex = [(r["iteration"], r["explore_reward"]) for r in c.rows if "explore_reward" in r]
+        if ex and it:
+            ax.plot(*zip(*ex), color="0.7", lw=0.8, label="exploring batch")
+        ax.set_title(c.name)
+        ax.set_xlabel("DPG iteration")
+        ax.set_ylabel("episode reward")
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(config: dict, out: Path, stages=("sleigh", "swimmer"), progress: bool = True, command: str = "") -> dict:
+    """Run the curriculum; returns the manifest (also written beside the saved actor)."""
+    torch.set_num_threads(1)
+    t_start = time.monotonic()
+    out.mkdir(parents=True, exist_ok=True)
+    seed = int(config["seed"])
+    preset = config["surrogate"]
+    sd, sw, ev = config["sleigh_dpg"], config["swimmer"], config["evaluation"]
+    speeds = [float(s) for s in ev["speeds"]]
+    scores: dict = {}
+    timings: dict = {}
+    curves: list[StageCurve] = []
+    eval_sleigh = lambda a: evaluate_sleigh(preset, a, speeds, int(ev["sleigh_steps"]))  # noqa: E731
+
+    if "sleigh" in stages:
+        # (1) pre-training on eq. 2.12
+        t0 = time.monotonic()
+        actor, critic = networks.make_pair(seed)
+        pcfg = pretrain.PretrainConfig(**{k: v for k, v in config["pretrain"].items()})
+        obs, taus = pretrain.gait_dataset(sleigh_env_factory(preset, 1)(), pcfg)
+        losses = pretrain.pretrain(actor, obs, taus, pcfg, seed)
+        scores["pretrain_loss"] = losses[-1]
+        timings["pretrain_s"] = time.monotonic() - t0
+        # (2) DPG on the sleigh, pre-trained, then from random weights for the comparison
+        explore = dpg.Exploration("epsilon_greedy", float(sd["epsilon"]), float(sd["sigma"]))
+        cfg = dpg_config(sd, explore)
+        n_cmp = int(sd["compare_iterations"])
+        t0 = time.monotonic()
+        curve, best, at, _ = train_stage(
+            "sleigh, pre-trained",
+            actor,
+            critic,
+            cfg,
+            sleigh_env_factory(preset, cfg.trajectories_per_batch),
+            int(sd["iterations"]),
+            seed + 1,
+            eval_sleigh,
+            int(sd["eval_every"]),
+            progress,
+            checkpoints=(n_cmp,),
+        )
+        timings["sleigh_dpg_s"] = time.monotonic() - t0
+        curves.append(curve)
+        r_actor, r_critic = networks.make_pair(seed + 100)
+        t0 = time.monotonic()
+        r_curve, r_best, r_at, _ = train_stage(
+            "sleigh, random init",
+            r_actor,
+            r_critic,
+            cfg,
+            sleigh_env_factory(preset, cfg.trajectories_per_batch),
+            n_cmp,
+            seed + 2,
+            eval_sleigh,
+            int(sd["eval_every"]),
+            progress,
+            checkpoints=(n_cmp,),
+        )
+        timings["sleigh_random_s"] = time.monotonic() - t0
+        curves.append(r_curve)
+        scores["compare_iterations"] = n_cmp
+        scores["sleigh_reward_pretrained_by_speed"] = at[n_cmp]
+        scores["sleigh_reward_random_by_speed"] = r_at[n_cmp]
+        scores["sleigh_reward_pretrained"] = float(np.mean(list(at[n_cmp].values())))
+        scores["sleigh_reward_random"] = float(np.mean(list(r_at[n_cmp].values())))
+        scores["sleigh_best_eval"] = best[0]
+        scores["sleigh_best_iteration"] = best[3]
+        actor, critic = best[1], best[2]
+        networks.save_actor(actor, out / "sleigh_actor.pt")
+        torch.save(critic.state_dict(), out / "sleigh_critic.pt")
+        scores["sleigh_best_by_speed"] = eval_sleigh(actor)
+        stage_of_actor = "sleigh"
+    else:
+        actor = networks.load_actor(out / "sleigh_actor.pt")
+        critic = networks.Critic(actor.cfg)
+        critic.load_state_dict(torch.load(out / "sleigh_critic.pt", weights_only=True))
+        prior = json.loads((out / "actor.json").read_text()) if (out / "actor.json").is_file() else {}
+        scores.update(prior.get("scores", {}))
+        timings.update(prior.get("timings", {}))
+        stage_of_actor = "sleigh"
+
+    if "swimmer" in stages and swimmer_available(sw["scenario"]):
+        from fish_control import surrogate_fit
+
+        L = float(sw["body_length"])
+        make_swim = lambda: envs.ScenarioEnv(sw["scenario"], {}, seed, L)  # noqa: E731
+        t0 = time.monotonic()
+        fits = {}
+        for amp in sw["fit_amplitudes"]:
+            data, u = surrogate_fit.sine_forcing_run(make_swim(), float(amp), float(sw["fit_duration"]))
+            res = surrogate_fit.fit_and_check(data, u, float(amp))
+            fits[f"A={amp:g}"] = {
+                **asdict(res.params),
+                "u0_swimmer": res.u0_plant,
+                "u0_surrogate": res.u0_surrogate,
+                "u0_error": res.u0_error,
+                "rms_residual": res.rms_residual,
+            }
+        scores["surrogate_fit"] = fits
+        timings["surrogate_fit_s"] = time.monotonic() - t0
+        scfg = dpg_config(
+            sd,
+            dpg.Exploration("gaussian", 0.0, float(sw["sigma"])),
+            trajectories_per_batch=1,
+            updates_per_batch=int(sw["updates_per_batch"]),
+            episode_steps=int(sw["episode_steps"]),
+            alpha_off_iterations=0,
+            schedule=((0, 0.2, 3.0),),
+        )
+        n_sw = int(sw["trajectories"]) * scfg.updates_per_batch
+
+        def eval_swim(a):
+            return {k: v[1] for k, v in evaluate_plant(make_swim, a, speeds, int(ev["swimmer_steps"])).items()}
+
+        t0 = time.monotonic()
+        s_curve, s_best, _, _ = train_stage(
+            "swimmer, curriculum", actor, critic, scfg, make_swim, n_sw, seed + 3, eval_swim, n_sw, progress
+        )
+        timings["swimmer_transfer_s"] = time.monotonic() - t0
+        curves.append(s_curve)
+        actor = s_best[1]
+        scores["swimmer_reward_per_step_curriculum_by_speed"] = eval_swim(actor)
+        scores["swimmer_reward_per_step_curriculum"] = float(
+            np.mean(list(scores["swimmer_reward_per_step_curriculum_by_speed"].values()))
+        )
+        d_actor, d_critic = networks.make_pair(seed + 200)
+        dcfg = dpg.DPGConfig(
+            **{
+                **asdict(scfg),
+                "exploration": scfg.exploration,
+                "schedule": scfg.schedule,
+                "alpha_off_iterations": int(sd["alpha_off_iterations"]),
+            }
+        )
+        t0 = time.monotonic()
+        d_curve, d_best, _, _ = train_stage(
+            "swimmer, direct", d_actor, d_critic, dcfg, make_swim, n_sw, seed + 4, eval_swim, n_sw, progress
+        )
+        timings["swimmer_direct_s"] = time.monotonic() - t0
+        curves.append(d_curve)
+        scores["swimmer_reward_per_step_direct_by_speed"] = eval_swim(d_best[1])
+        scores["swimmer_reward_per_step_direct"] = float(
+            np.mean(list(scores["swimmer_reward_per_step_direct_by_speed"].values()))
+        )
+        scores["swimmer_trajectories"] = int(sw["trajectories"])
+        stage_of_actor = "swimmer"
+    elif "swimmer" in stages:
+        scores["swimmer_skipped"] = f"scenario {sw['scenario']!r} is not in the simulator's registry yet"
+
+    for c in curves:
+        c.write_csv(out / f"learning_curve_{c.name.replace(', ', '_').replace(' ', '_')}.csv")
+    if curves:
+        plot_curves(curves, out / "learning_curves.png")
+    wall = time.monotonic() - t_start
+    timings["this_run_s"] = wall
+    curriculum_s = sum(
+        v
+        for k, v in timings.items()
+        if k.endswith("_s") and k not in ("this_run_s",) and k not in ("sleigh_random_s", "swimmer_direct_s")
+    )
+    manifest = {
+        "seed": seed,
+        "command": command,
+        "date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+        "stage": stage_of_actor,
+        "surrogate": preset,
+        "scores": scores,
+        "timings": timings,
+        # The curriculum proper: pre-training, sleigh DPG, surrogate fit and transfer (the comparison
+        # runs from random weights are evaluation, not curriculum).
+        "curriculum_wall_minutes": curriculum_s / 60.0,
+        "machine": f"{os.cpu_count()} CPU cores, torch threads 1",
+        "config": config,
+    }
+    networks.save_actor(actor, out / "actor.pt", manifest)
+    return manifest
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--config", default=str(CONFIG))
+    ap.add_argument("--out", default="out/control/curriculum")
+    ap.add_argument("--stages", default="sleigh,swimmer", help="comma list of sleigh, swimmer")
+    ap.add_argument("--ship", action="store_true", help="also save the actor into the package (models/actor.pt)")
+    ap.add_argument("--no-progress", action="store_true")
+    args = ap.parse_args(argv)
+    stages = tuple(s.strip() for s in args.stages.split(",") if s.strip())
+    bad = set(stages) - {"sleigh", "swimmer"}
+    if bad:
+        raise SystemExit(f"unknown stage(s) {sorted(bad)}; choose from sleigh, swimmer")
+    command = "python -m fish_control.curriculum " + " ".join(shlex.quote(a) for a in (argv or sys.argv[1:]))
+    manifest = run(load_config(args.config), Path(args.out), stages, not args.no_progress, command)
+    if args.ship:
+        actor = networks.load_actor(Path(args.out) / "actor.pt")
+        networks.save_actor(actor, SHIPPED_ACTOR, manifest)
+    s = manifest["scores"]
+    print(
+        json.dumps(
+            {k: v for k, v in s.items() if not isinstance(v, dict)}
+            | {"curriculum_wall_minutes": round(manifest["curriculum_wall_minutes"], 2)}
+        )
+    )
+    if not math.isfinite(manifest["curriculum_wall_minutes"]):
+        raise SystemExit(1)
+
+
+if __name__ == "__main__":
+    main()
