@@ -1,0 +1,214 @@
+"""Koopman obstacle localisation (chapter 5, issue 9): the shipped estimators on the test set.
+
+Runs the four shipped estimators (fish_sensing/models/obstacle_<kind>.pt) on the testing dataset
+(760 realisations of S on the 38 test runs of the `obstacle` scenario, fixed seed) and reports
+  test_mse       eq. 5.33 averaged over windows [m^2], per estimator
+                 (keys time_cnn, direct_mode, mode_kernel, spectral_image; seed 0.0393, 0.0340, 0.0325, 0.0343)
+  baseline_mse   always predicting the training mean (b, d) [m^2]
+  estimate_ms    one window through the node's path: exact DMD + direct-mode network [ms], median
+and the issue's bounds: direct_mode <= 1.1 x time_cnn, direct_mode < 0.2 x baseline, estimate_ms < 5.
+Figures under out/figures/koopman/: predicted against true b and d (Fig. 5.9), cumulative |alpha|
+and DMD eigenvalues of a test run (Fig. 5.5, surface modes), training curves (Fig. 5.8) when the
+training wrote out/koopman/training_curves.json. The dataset is generated (and cached) if missing.
+Last line: one JSON object.
+
+Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/koopman_eval.py
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+try:
+    from fish_sensing import dmd
+    from fish_sensing import obstacle_estimators as oe
+    from fish_sensing.obstacle_dataset import DatasetConfig, Sampler, generate
+except ImportError:  # no colcon overlay sourced: use the source tree
+    for pkg in ("fish_sensing", "fish_sim"):
+        sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
+    from fish_sensing import dmd
+    from fish_sensing import obstacle_estimators as oe
+    from fish_sensing.obstacle_dataset import DatasetConfig, Sampler, generate
+
+SEED_MSE = {"time_cnn": 0.0393, "direct_mode": 0.0340, "mode_kernel": 0.0325, "spectral_image": 0.0343}
+LABELS = {
+    "time_cnn": "CNN-based",
+    "direct_mode": "direct mode",
+    "mode_kernel": "mode kernel",
+    "spectral_image": "spectral image",
+}
+
+
+def fig_predictions(preds: dict, windows, path: Path) -> None:
+    """Fig. 5.9: predicted against true b and d, coloured by bins of the other parameter."""
+    kinds = [k for k in oe.KINDS if k in preds]
+    fig, axes = plt.subplots(len(kinds), 2, figsize=(8, 3.2 * len(kinds)), squeeze=False)
+    d_bins = np.digitize(windows.d, [0.2, 0.4, 0.6, 0.8], right=True)
+    b_bins = np.digitize(windows.b, [5.0, 6.0, 7.0, 8.0], right=True)
+    for row, kind in enumerate(kinds):
+        p = preds[kind]
+        for col, (true, est, bins, name, lim) in enumerate(
+            [(windows.b, p[:, 0], d_bins, "b", (3.5, 9.5)), (windows.d, p[:, 1], b_bins, "d", (-0.2, 1.2))]
+        ):
+            ax = axes[row, col]
+            ax.scatter(true, est, c=[f"C{i}" for i in bins], s=4, alpha=0.6)
+            ax.plot(lim, lim, "k--", lw=0.8)
+            ax.set(xlim=lim, ylim=lim, xlabel=f"true {name} [m]", ylabel=f"predicted {name} [m]")
+            ax.set_title(f"{LABELS[kind]}: {name}", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig_modes(run, sampler: Sampler, path: Path) -> None:
+    """Fig. 5.5 (surface): cumulative |alpha| and the eigenvalues of one run's DMD, top 5 |alpha| in red."""
+    span = sampler.span(run)
+    res = dmd.exact_dmd(span)
+    order = np.argsort(-np.abs(res.amplitudes))
+    cum = np.cumsum(np.abs(res.amplitudes[order])) / np.sum(np.abs(res.amplitudes))
+    window = dmd.exact_dmd(span[:, : sampler.length])
+    fig, axes = plt.subplots(1, 2, figsize=(9, 4))
+    axes[0].plot(np.arange(1, len(cum) + 1), cum, "o-", label=f"surface, t0..tf ({span.shape[1]} samples)")
+    wc = np.cumsum(np.sort(np.abs(window.amplitudes))[::-1]) / np.sum(np.abs(window.amplitudes))
+    axes[0].plot(np.arange(1, len(wc) + 1), wc, "s--", label=f"surface, one window ({sampler.length})")
+    axes[0].axhline(0.85, color="gray", lw=0.8)
+    axes[0].set(xlabel="modes", ylabel="cumulative |alpha| (fraction)", ylim=(0, 1.02))
+    axes[0].legend(fontsize=8)
+    theta = np.linspace(0, 2 * np.pi, 200)
+    ax = axes[1]
+    ax.plot(np.cos(theta), np.sin(theta), "k-", lw=0.6)
+    lam = res.eigenvalues
+    ax.scatter(lam.real, lam.imag, c="k", s=12)
+    top = order[:5]
+    ax.scatter(lam[top].real, lam[top].imag, facecolors="none", edgecolors="r", s=80, label="5 largest |alpha|")
+    for ang in (0.6, 1.2):
+        ax.plot([0, 1.1 * np.cos(ang)], [0, 1.1 * np.sin(ang)], color="gray", lw=0.6, ls=":")
+    ax.set(aspect="equal", xlabel="Re(lambda)", ylabel="Im(lambda)", xlim=(-1.1, 1.1), ylim=(-1.1, 1.1))
+    ax.set_title(f"b = {run.b:.2f} m, d = {run.d:.2f} m", fontsize=9)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def fig_curves(curves: dict, path: Path) -> None:
+    """Fig. 5.8: validation loss per epoch, range over runs shaded, mean as a line."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for i, kind in enumerate(k for k in oe.KINDS if k in curves):
+        runs = curves[kind]
+        n = max(len(c) for c in runs)
+        arr = np.full((len(runs), n), np.nan)
+        for j, c in enumerate(runs):
+            arr[j, : len(c)] = c
+        epochs = np.arange(1, n + 1)
+        ax.fill_between(epochs, np.nanmin(arr, 0), np.nanmax(arr, 0), color=f"C{i}", alpha=0.2)
+        ax.plot(epochs, np.nanmean(arr, 0), color=f"C{i}", label=LABELS[kind])
+    ax.set(yscale="log", xlabel="epoch", ylabel="validation loss [m^2]")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def time_estimate(estimator, windows, repeats: int = 200) -> float:
+    """Median wall time of one window through OnlineLocalizer.estimate (exact DMD + network) [ms]."""
+    loc = oe.OnlineLocalizer(estimator, 0.25)
+    times = np.arange(estimator.length) / 40.0
+    for w in windows[:10]:
+        loc.estimate(w, times)  # warm-up
+    out = []
+    for i in range(repeats):
+        w = windows[i % len(windows)]
+        t0 = time.perf_counter()
+        loc.estimate(w, times)
+        out.append(time.perf_counter() - t0)
+    return 1e3 * float(np.median(out))
+
+
+def main(argv=None) -> dict:
+    parser = argparse.ArgumentParser(description="evaluate the shipped obstacle estimators (chapter 5)")
+    parser.add_argument("--models", default=str(oe.shipped_folder()))
+    parser.add_argument("--cache", default=str(ROOT / DatasetConfig.cache_dir))
+    parser.add_argument("--scenario", default="obstacle")
+    parser.add_argument("--duration", type=float, default=DatasetConfig.duration)
+    parser.add_argument("--figures", default=str(ROOT / "out" / "figures" / "koopman"))
+    parser.add_argument("--curves", default=str(ROOT / "out" / "koopman" / "training_curves.json"))
+    parser.add_argument("--processes", type=int, default=2)
+    args = parser.parse_args(argv)
+    torch.set_num_threads(1)
+
+    config = replace(DatasetConfig(), scenario=args.scenario, cache_dir=args.cache, duration=args.duration)
+    t0 = time.monotonic()
+    data = generate(config, processes=args.processes)
+    t_data = time.monotonic() - t0
+    sampler = Sampler()
+    test = oe.testing_windows(data, sampler)
+    baseline = oe.baseline_mse(data, test)
+
+    scores, preds, missing = {}, {}, []
+    estimators = {}
+    for kind in oe.KINDS:
+        path = oe.model_path(args.models, kind)
+        if not path.is_file():
+            missing.append(kind)
+            scores[kind] = None
+            continue
+        est = oe.ObstacleEstimator.load(path)
+        estimators[kind] = est
+        preds[kind] = est.predict(test.pressure)
+        scores[kind] = oe.mse(preds[kind], test.targets)
+    estimate_ms = time_estimate(estimators["direct_mode"], test.pressure) if "direct_mode" in estimators else None
+
+    figs = Path(args.figures)
+    figs.mkdir(parents=True, exist_ok=True)
+    written = []
+    if preds:
+        fig_predictions(preds, test, figs / "fig5_9_predictions.png")
+        written.append("fig5_9_predictions.png")
+    # Fig. 5.5 shows b = 8.15, d = 0.18: take the test run nearest to it.
+    near = min(data.test, key=lambda r: (r.b - 8.15) ** 2 + (r.d - 0.18) ** 2)
+    fig_modes(near, sampler, figs / "fig5_5_modes.png")
+    written.append("fig5_5_modes.png")
+    curves_path = Path(args.curves)
+    if curves_path.is_file():
+        fig_curves(json.loads(curves_path.read_text()), figs / "fig5_8_training.png")
+        written.append("fig5_8_training.png")
+
+    dm, tc = scores.get("direct_mode"), scores.get("time_cnn")
+    bounds = {
+        "direct_mode_le_1.1_time_cnn": None if dm is None or tc is None else bool(dm <= 1.1 * tc),
+        "direct_mode_lt_0.2_baseline": None if dm is None else bool(dm < 0.2 * baseline),
+        "estimate_ms_lt_5": None if estimate_ms is None else bool(estimate_ms < 5.0),
+    }
+    result = {
+        "test_mse": scores,
+        "baseline_mse": baseline,
+        "estimate_ms": estimate_ms,
+        "bounds": bounds,
+        "seed_test_mse": SEED_MSE,
+        "n_test_windows": len(test),
+        "n_runs": {"train": len(data.train), "val": len(data.val), "test": len(data.test)},
+        "scenario": args.scenario,
+        "dataset_seconds": round(t_data, 1),
+        "missing_models": missing,
+        "figures": [str(figs / f) for f in written],
+    }
+    print(json.dumps(result))
+    return result
+
+
+if __name__ == "__main__":
+    main()
