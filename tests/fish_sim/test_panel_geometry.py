@@ -14,6 +14,13 @@ from fish_sim.physics.panel.geometry import (
     rectangle,
     world_to_body,
 )
+from fish_sim.physics.panel.threads import single_blas_thread
+
+
+@pytest.fixture(autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 @pytest.mark.parametrize("outline", [naca4("0018", 1.0, 40), naca4("2412", 2.0, 60), circle(1.0, 32),

@@ -1,6 +1,7 @@
 """Panel and blob influences: the vectorised fast paths agree with the loop references and quadrature."""
 
 import numpy as np
+import pytest
 from numpy.polynomial.legendre import leggauss
 
 from fish_sim.physics.panel.geometry import naca4
@@ -12,6 +13,13 @@ from fish_sim.physics.panel.influence import (
     panel_normal_tangential,
     panel_velocity,
 )
+from fish_sim.physics.panel.threads import single_blas_thread
+
+
+@pytest.fixture(autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 def _setup(seed=0):

@@ -6,7 +6,14 @@ import pytest
 from fish_sim.physics.panel.flow import FlowBody, FlowParams, Kinematics, PanelFlow
 from fish_sim.physics.panel.geometry import naca4
 from fish_sim.physics.panel.kirchhoff import body_operators
+from fish_sim.physics.panel.threads import single_blas_thread
 from fish_sim.physics.panel.validation import circle_cp_error, ellipse_added_mass_error
+
+
+@pytest.fixture(autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 def test_circle_cp_matches_exact():

@@ -3,12 +3,20 @@
 import numpy as np
 import pytest
 
+from fish_sim.physics.panel.threads import single_blas_thread
 from fish_sim.physics.panel.validation import coast_energy_drift, theodorsen_case, wagner, wagner_case
+
+
+@pytest.fixture(autouse=True)
+def _one_blas_thread():
+    with single_blas_thread():
+        yield
 
 
 @pytest.fixture(scope="module")
 def wagner_run():
-    return wagner_case(n_panels=40, dt=0.04, s_max=20.0)
+    with single_blas_thread():
+        return wagner_case(n_panels=40, dt=0.04, s_max=20.0)
 
 
 def test_kelvin_total_circulation_stays_zero_while_shedding(wagner_run):

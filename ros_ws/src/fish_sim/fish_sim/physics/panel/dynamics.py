@@ -257,15 +257,24 @@ def pitch(amplitude: float, omega: float, pivot_world, pivot_body=(0.0, 0.0), me
     """Pitch theta = mean + A sin(omega t + phase) about a pivot fixed in the world (the upstream foil, §4.2)."""
     A = float(finite("amplitude", amplitude))
     w = float(finite("omega", omega))
+    ph = float(finite("phase", phase))
+
+    def law(t):
+        return A * np.sin(w * t + ph), A * w * np.cos(w * t + ph), -A * w * w * np.sin(w * t + ph)
+
+    return pitching(law, pivot_world, pivot_body, mean_angle)
+
+
+def pitching(law: Callable[[float], tuple], pivot_world, pivot_body=(0.0, 0.0), mean_angle: float = 0.0) -> MotionFn:
+    """Pitch about a world-fixed pivot by an angle law t -> (angle, rate, acceleration) in rad, rad/s, rad/s^2
+    (for instance :class:`fish_sim.physics.pitching.PitchingMotion`, eq. 4.1), added to ``mean_angle``."""
     P = finite("pivot_world", pivot_world).reshape(2)
     r = finite("pivot_body", pivot_body).reshape(2)
     th0 = float(finite("mean_angle", mean_angle))
-    ph = float(finite("phase", phase))
 
     def f(t):
-        th = th0 + A * np.sin(w * t + ph)
-        om = A * w * np.cos(w * t + ph)
-        al = -A * w * w * np.sin(w * t + ph)
+        a, om, al = (float(np.asarray(x)) for x in law(t))
+        th = th0 + a
         R = _rot(th)
         o = P - R @ r
         # origin velocity = omega x (origin - pivot) = -omega S R r, body-frame components -omega S r,

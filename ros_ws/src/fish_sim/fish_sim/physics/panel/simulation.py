@@ -81,6 +81,9 @@ class Simulation:
         kin: list = [None] * len(self.bodies)
         for m in self.mechanisms:
             for b, (pose, vel) in zip(m.bodies, m.kinematics(t)):
+                if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
+                    raise SimulationDiverged(
+                        f"non-finite state of body {b} ({self.bodies[b].name}) at t={t:.6g} s: pose {pose}, velocity {vel}")
                 kin[b] = Kinematics(pose, vel)
         return kin
 
@@ -115,9 +118,6 @@ class Simulation:
             m.integrate(t, dt, [self.inertia[b] for b in idx], [self.loads[b].f_rest for b in idx],
                         lambda tt, _i=idx: tfn(tt)[_i])
         kin = self._kinematics(t + dt)
-        for b, k in enumerate(kin):
-            if not (np.all(np.isfinite(k.pose)) and np.all(np.isfinite(k.velocity))):
-                raise SimulationDiverged(f"non-finite state of body {b} ({self.bodies[b].name}) at t={t + dt:.6g} s")
         self.flow.time = t + dt
         self.flow.advect(dt, kin)
         self.flow.step_index += 1
