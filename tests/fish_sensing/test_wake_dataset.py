@@ -137,3 +137,22 @@ def test_case_data_needs_its_body_case(scenario, tmp_path):
     ds = wake_dataset.generate(small_config(scenario, duration=50.0), tmp_path, processes=1, progress=False)
     with pytest.raises(ValueError, match="fixed"):
         CaseData(ds, wake_cases.get("fixed"))
+
+
+def test_a_diverged_run_is_reported_not_cached_and_retried(scenario, tmp_path, monkeypatch):
+    cfg = small_config(scenario, duration=50.0)
+    real = wake_dataset.simulate_run
+    bad = cfg.runs()[2].key
+
+    def flaky(spec, config):
+        if spec.key == bad:
+            raise FloatingPointError("diverged at t=3 s")
+        return real(spec, config)
+
+    monkeypatch.setattr(wake_dataset, "simulate_run", flaky)
+    ds = wake_dataset.generate(cfg, tmp_path, processes=1, progress=False)
+    assert list(ds.failed) == [bad] and "diverged" in ds.failed[bad]
+    assert len(ds.runs) == 7 and bad not in {r.spec.key for r in ds.runs}
+    monkeypatch.undo()
+    again = wake_dataset.generate(cfg, tmp_path, processes=1, progress=False)
+    assert not again.failed and len(again.runs) == 8

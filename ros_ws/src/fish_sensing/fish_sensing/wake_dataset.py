@@ -160,14 +160,22 @@ def _channel_rates(kin, body_case: str) -> tuple[float, ...]:
     return (kin.link_rates[0], kin.link_rates[1])  # head first, as BodyKinematics orders links
 
 
-def simulate_run(spec: RunSpec, config: DatasetConfig) -> WakeRun:
-    """Simulate one run and sample its angular velocities on the grid transient + k / sample_rate."""
+def _scenario(config: DatasetConfig):
     from fish_sim import scenario as scenarios
 
-    sc = scenarios.get(config.scenario)
+    return scenarios.get(config.scenario)
+
+
+def _scenario_values(spec: RunSpec, config: DatasetConfig) -> dict[str, object]:
     values = {"A_deg": spec.A_deg, "T": spec.T, "u_inf": spec.u_inf, "D": spec.D, "body_case": spec.body_case}
     values.update(dict(config.scenario_values))
-    model = sc.build(sc.validate(values), spec.seed)
+    return values
+
+
+def simulate_run(spec: RunSpec, config: DatasetConfig) -> WakeRun:
+    """Simulate one run and sample its angular velocities on the grid transient + k / sample_rate."""
+    sc = _scenario(config)
+    model = sc.build(sc.validate(_scenario_values(spec, config)), spec.seed)
     n = int(round(config.duration * config.sample_rate))
     grid = config.transient + np.arange(n) / config.sample_rate
     # Record every step around the grid and interpolate: exact when the step divides the
@@ -200,13 +208,18 @@ def _load_run(path: Path, spec: RunSpec) -> WakeRun:
 
 
 def _simulate_and_cache(job):
+    """Worker: simulate one run and cache it; returns (spec, None) or (spec, reason) if it failed."""
     spec, config, cache_dir = job
     path = _cache_path(cache_dir, spec)
-    run = simulate_run(spec, config)
+    try:
+        run = simulate_run(spec, config)
+    except (ArithmeticError, ValueError, RuntimeError) as err:
+        # A diverged simulation is reported, not cached: a later call (or fixed physics) retries it.
+        return spec, f"{type(err).__name__}: {err}"
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
     np.savez(tmp, t=run.t, rates=run.rates, channels=np.array(run.channels))
     os.replace(tmp, path)  # atomic: a killed generation never leaves a half-written run
-    return spec
+    return spec, None
 
 
 def default_cache_root() -> Path:
@@ -223,6 +236,7 @@ class WakeDataset:
 
     config: DatasetConfig
     runs: list[WakeRun]
+    failed: dict[str, str] = field(default_factory=dict)  # run key -> why its simulation failed
 
     def __post_init__(self):
         self.strouhal_combos, self.strouhal_values = strouhal_classes(self.config)
@@ -272,6 +286,7 @@ def generate(
     (cache_dir / "config.json").write_text(json.dumps(asdict(config), indent=1, default=str))
     specs = config.runs()
     todo = [s for s in specs if not _cache_path(cache_dir, s).is_file()]
+    failed: dict[str, str] = {}
     if todo:
         jobs = [(s, config, cache_dir) for s in todo]
         bar = None
@@ -279,21 +294,32 @@ def generate(
             from tqdm import tqdm
 
             bar = tqdm(total=len(todo), desc=f"{config.scenario} runs", unit="run")
+
+        def done(result):
+            spec, reason = result
+            if reason is not None:
+                failed[spec.key] = reason
+                print(f"run {spec.key} failed: {reason}", flush=True)
+            if bar is not None:
+                bar.update()
+
         if processes <= 1 or len(todo) == 1:
             for job in jobs:
-                _simulate_and_cache(job)
-                if bar is not None:
-                    bar.update()
+                done(_simulate_and_cache(job))
         else:
+            # Import the scenario's physics before forking, so every worker runs the same code
+            # even if the sources change while the generation runs.
+            sc = _scenario(config)
+            sc.build(sc.validate(_scenario_values(todo[0], config)), 0)
             # fork: the workers inherit the scenario registry (and any scenario a caller registered).
             ctx = multiprocessing.get_context("fork")
             with ctx.Pool(min(processes, len(todo))) as pool:
-                for _ in pool.imap_unordered(_simulate_and_cache, jobs):
-                    if bar is not None:
-                        bar.update()
+                for result in pool.imap_unordered(_simulate_and_cache, jobs):
+                    done(result)
         if bar is not None:
             bar.close()
-    return WakeDataset(config, [_load_run(_cache_path(cache_dir, s), s) for s in specs])
+    ok = [s for s in specs if s.key not in failed and _cache_path(cache_dir, s).is_file()]
+    return WakeDataset(config, [_load_run(_cache_path(cache_dir, s), s) for s in ok], failed)
 
 
 # --- the time split and the windows of §4.3 ----------------------------------------------
@@ -356,3 +382,38 @@ class CaseData:
         parts = [s[b["train"][0] : b["train"][1]] for s, b in zip(self.series, self.bounds)]
         sd = np.concatenate(parts).std(axis=0)
         return np.where(sd > 0.0, sd, 1.0).astype(np.float32)
+
+
+def _main(argv=None) -> int:
+    """Generate (or complete) the cached dataset of a configuration."""
+    import argparse
+    import time
+
+    ap = argparse.ArgumentParser(prog="python -m fish_sensing.wake_dataset", description=_main.__doc__)
+    ap.add_argument("--scenario", default="wake_tunnel")
+    ap.add_argument("--body-cases", nargs="+", default=list(BODY_CASES), choices=BODY_CASES)
+    ap.add_argument("--distances", type=float, nargs="+", default=list(DISTANCES), help="D [m]")
+    ap.add_argument("--duration", type=float, default=DatasetConfig.duration, help="recorded seconds per run")
+    ap.add_argument("--transient", type=float, default=DatasetConfig.transient, help="discarded seconds")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--cache", type=Path, default=None)
+    args = ap.parse_args(argv)
+    config = DatasetConfig(
+        scenario=args.scenario,
+        body_cases=tuple(args.body_cases),
+        distances=tuple(args.distances),
+        duration=args.duration,
+        transient=args.transient,
+        seed=args.seed,
+    )
+    t0 = time.perf_counter()
+    ds = generate(config, args.cache, processes=args.processes)
+    print(f"{len(ds.runs)} runs ready, {len(ds.failed)} failed, {time.perf_counter() - t0:.0f} s")
+    for key, why in ds.failed.items():
+        print(f"  failed {key}: {why}")
+    return 1 if ds.failed else 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(_main())
