@@ -145,3 +145,60 @@ def panel_velocity(points, start, tangent, length, sigma, gamma):
     vx = _INV4PI * (u_l @ a) - _INV2PI * (v_l @ b)
     vy = _INV4PI * (u_l @ b) + _INV2PI * (v_l @ a)
     return np.column_stack([vx, vy])
+
+
+def panel_potentials(points, start, tangent, length):
+    """Potentials (P, N) at ``points`` of unit source panels and the single-valued remainder of unit vortex
+    panels: (source, vortex_remainder).
+
+    Source: (1/4 pi) [x ln r1^2 - (x - l) ln r2^2 - 2 l + 2 y (theta2 - theta1)].
+    Vortex (counter-clockwise): (1/2 pi) [x theta1 - (x - l) theta2 + (y/2) ln(r1^2/r2^2)] minus the potential
+    l theta_c / (2 pi) of a point vortex of the same circulation at the panel centre; with the angles of both
+    measured from the panel direction the remainder is single-valued off the panel itself.
+    """
+    rx = points[:, 0, None] - start[None, :, 0]
+    ry = points[:, 1, None] - start[None, :, 1]
+    tx, ty = tangent[None, :, 0], tangent[None, :, 1]
+    ln = length[None, :]
+    x = rx * tx + ry * ty
+    y = ry * tx - rx * ty
+    xl = x - ln
+    r1 = x * x + y * y
+    r2 = xl * xl + y * y
+    with np.errstate(divide="ignore", invalid="ignore"):
+        l1 = np.where(r1 > 0, np.log(r1), 0.0)
+        l2 = np.where(r2 > 0, np.log(r2), 0.0)
+    th1 = np.arctan2(y, x)
+    th2 = np.arctan2(y, xl)
+    thc = np.arctan2(y, x - 0.5 * ln)
+    src = _INV4PI * (x * l1 - xl * l2 - 2.0 * ln + 2.0 * y * (th2 - th1))
+    vor = _INV2PI * (x * th1 - xl * th2 + 0.5 * y * (l1 - l2) - ln * thc)
+    return src, vor
+
+
+def panel_potentials_reference(points, start, end, n_gauss: int = 64):
+    """Gauss-quadrature reference for :func:`panel_potentials` (points off the panels)."""
+    xg, wg = np.polynomial.legendre.leggauss(n_gauss)
+    P, N = len(points), len(start)
+    src = np.zeros((P, N))
+    vor = np.zeros((P, N))
+    for j in range(N):
+        a, b = np.asarray(start[j]), np.asarray(end[j])
+        ln = math.hypot(*(b - a))
+        t = (b - a) / ln
+        c = 0.5 * (a + b)
+        for p in range(P):
+            tot_s = 0.0
+            tot_v = 0.0
+            for xi, wi in zip(xg, wg):
+                s = a + 0.5 * (xi + 1.0) * (b - a)
+                d = points[p] - s
+                tot_s += wi * 0.5 * math.log(d[0] ** 2 + d[1] ** 2)
+                # angle of d and of (point - centre), both measured from the panel direction
+                ang = math.atan2(-d[0] * t[1] + d[1] * t[0], d[0] * t[0] + d[1] * t[1])
+                dc = points[p] - c
+                angc = math.atan2(-dc[0] * t[1] + dc[1] * t[0], dc[0] * t[0] + dc[1] * t[1])
+                tot_v += wi * (ang - angc)
+            src[p, j] = tot_s * 0.5 * ln * _INV2PI
+            vor[p, j] = tot_v * 0.5 * ln * _INV2PI
+    return src, vor

@@ -70,3 +70,87 @@ def pressure_loads(flow: PanelFlow, b: int, p: np.ndarray) -> np.ndarray:
     """Body-frame force (Fx, Fy) and moment about the body origin from surface pressure ``p``."""
     o = flow.bodies[b].outline
     return -(flow.bodies[b].ops.ngen * (p * o.length)[:, None]).sum(axis=0)
+
+
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def dphi_dt(flow: PanelFlow, points: np.ndarray, dt: float | None) -> np.ndarray:
+    """Rate of the disturbance potential d(phi)/dt (m^2/s^2) at fixed world points.
+
+    Sum over the singularities: source strengths changing (backward difference over ``dt``), bodies
+    moving (-v_b(x) . u_body(x)), blobs moving (-dx_k/dt . u_k(x)), and the circulation moved from each
+    body onto its new shed panels, whose potential is single-valued because bound and shed parts pair
+    up: each bound element is joined by a cut through the body to the edge and on along the shed panel
+    (sums of wrapped angles).
+    """
+    from .flow import _body_velocity_at
+    from .influence import panel_potentials, panel_velocity
+
+    points = np.atleast_2d(np.asarray(points, float))
+    out = np.zeros(len(points))
+    w = flow.wake
+    delta = flow.params.blob_radius
+    if len(w):
+        uk = flow.velocity(w.positions)
+        dx = points[:, 0, None] - w.positions[None, :, 0]
+        dy = points[:, 1, None] - w.positions[None, :, 1]
+        f = (w.gammas / (2 * np.pi))[None, :] / (dx * dx + dy * dy + delta * delta)
+        out -= (f * (-uk[None, :, 0] * dy + uk[None, :, 1] * dx)).sum(axis=1)
+    start, _, t, length = flow._panels
+    off = flow._offsets
+    for b, (body, s, k) in enumerate(zip(flow.bodies, flow.surfaces, flow.kin)):
+        sl = slice(off[b], off[b + 1])
+        st_, t_, l_ = start[sl], t[sl], length[sl]
+        u_body = panel_velocity(points, st_, t_, l_, s.sigma, np.full(len(s.sigma), s.gamma))
+        out -= (_body_velocity_at(points, k.pose, k.velocity) * u_body).sum(axis=1)
+        if flow.prev_surfaces is None or not dt:
+            continue
+        S, R = panel_potentials(points, st_, t_, l_)
+        out += S @ ((s.sigma - flow.prev_surfaces[b].sigma) / dt)
+        sheds = [sh for sh in flow._shed if sh["body"] == b]
+        if not sheds:
+            continue
+        L = body.outline.perimeter
+        cj = s.mid
+        thj = np.arctan2(points[:, 1, None] - cj[None, :, 1], points[:, 0, None] - cj[None, :, 0])
+        for sh in sheds:
+            rate = sh["gamma"] / dt
+            _, Rs = panel_potentials(points, sh["start"][None], sh["dir"][None], np.array([sh["length"]]))
+            cs = 0.5 * (sh["start"] + sh["end"])
+            ths = np.arctan2(points[:, 1] - cs[1], points[:, 0] - cs[0])
+            te = sh["start"]
+            tht = np.arctan2(points[:, 1] - te[1], points[:, 0] - te[0])
+            # cut from each bound element to the edge (inside the body) and on along the shed panel
+            pair = (_wrap(tht[:, None] - thj) * (l_ / L)[None, :]).sum(axis=1) / (2 * np.pi)
+            pair += _wrap(ths - tht) / (2 * np.pi)
+            out += rate * (Rs[:, 0] / sh["length"] - R.sum(axis=1) / L + pair)
+    return out
+
+
+def field(flow: PanelFlow, points: np.ndarray, dt: float | None) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity (P, 2) in m/s and pressure (P,) in Pa relative to the far-field pressure at world points,
+    from the Euler equation for the irrotational flow outside the bodies and blob cores."""
+    points = np.atleast_2d(np.asarray(points, float))
+    u = flow.velocity(points)
+    rho = flow.params.density
+    U = flow.U
+    p = 0.5 * rho * (U @ U - (u * u).sum(axis=1)) - rho * dphi_dt(flow, points, dt)
+    return u, p
+
+
+def reference_panel(outline) -> int:
+    """Panel whose pressure fixes the uniform c(t): the one at the most forward point (leading edge)."""
+    return int(np.argmax(outline.mid[:, 0]))
+
+
+def pressure_offset(flow: PanelFlow, b: int, p_surface: np.ndarray, dt: float | None) -> float:
+    """c(t) that makes body b's surface pressure absolute (relative to p_inf): field pressure just outside
+    the reference panel minus the surface value there."""
+    i = reference_panel(flow.bodies[b].outline)
+    s = flow.surfaces[b]
+    scale = float(s.length.min())
+    x = s.mid[i] + 1e-6 * scale * s.normal[i]
+    _, p = field(flow, x[None], dt)
+    return float(p[0] - p_surface[i])

@@ -20,7 +20,7 @@ from .dynamics import BodyInertia, Mechanism
 from .errors import SimulationDiverged, finite, nonnegative, positive
 from .flow import FlowBody, FlowParams, Kinematics, PanelFlow
 from .geometry import Outline, body_to_world
-from .pressure import BodyLoads, body_loads, pressure_loads, surface_pressure
+from .pressure import BodyLoads, body_loads, field, pressure_loads, pressure_offset, surface_pressure
 
 
 @dataclass
@@ -72,6 +72,7 @@ class Simulation:
             self.inertia.append(BodyInertia(Mb + rho * fb.ops.added_mass, np.array(b.damping)))
         self.time = 0.0
         self.steps = 0
+        self.last_dt: float | None = None
         self._torque = np.zeros(len(self.bodies))
         self.flow.solve(self._kinematics(0.0), None, shed=False)
         self._after_solve(None)
@@ -125,6 +126,7 @@ class Simulation:
         self.flow.solve(kin, dt)
         self.time = t + dt
         self.steps += 1
+        self.last_dt = dt
         self._after_solve(dt)
 
     def _after_solve(self, dt):
@@ -159,13 +161,24 @@ class Simulation:
             gam.append(np.array([sh["gamma"]]))
         return np.vstack(pos), np.concatenate(gam)
 
-    def surface_pressure(self, b: int = 0) -> np.ndarray:
-        """Pressure (Pa, relative to the far-field pressure, up to the uniform c(t)) at body b's midpoints."""
-        return surface_pressure(self.flow, b, self.loads[b], self.accelerations[b])
+    def surface_pressure(self, b: int = 0, absolute: bool = True) -> np.ndarray:
+        """Pressure (Pa) at body b's panel midpoints relative to the far-field pressure.
+
+        ``absolute=False`` skips fixing the uniform c(t) of the surface path potential (cheaper; forces
+        and pressure differences are unchanged).
+        """
+        p = surface_pressure(self.flow, b, self.loads[b], self.accelerations[b])
+        if absolute:
+            p = p + pressure_offset(self.flow, b, p, self.last_dt)
+        return p
+
+    def field(self, points) -> tuple[np.ndarray, np.ndarray]:
+        """Velocity (P, 2) in m/s and pressure (P,) in Pa (relative to the far field) at world points."""
+        return field(self.flow, points, self.last_dt)
 
     def loads_from_pressure(self, b: int = 0) -> np.ndarray:
         """Body-frame (Fx, Fy, Mz) on body b integrated from its full surface pressure."""
-        return pressure_loads(self.flow, b, self.surface_pressure(b))
+        return pressure_loads(self.flow, b, self.surface_pressure(b, absolute=False))
 
     def world_force(self, b: int = 0) -> np.ndarray:
         """World-frame force (Fx, Fy) in N/m on body b from its surface pressure."""
