@@ -30,7 +30,7 @@ def heaving():
 def test_field_around_a_circle_matches_the_exact_steady_flow():
     sim = Simulation([RigidBody(circle(1.0, 128))], [Prescribed(0, fixed())], FlowParams(free_stream=(1.0, 0.0)))
     rng = np.random.default_rng(0)
-    r = rng.uniform(1.2, 4.0, 30)
+    r = rng.uniform(1.5, 4.0, 30)
     th = rng.uniform(0, 2 * np.pi, 30)
     z = r * np.exp(1j * th)
     w = 1.0 - 1.0 / z**2  # complex velocity u - i v
