@@ -251,15 +251,22 @@ def periodic_orbit(
         xi = poincare_map(xi, params, n_periods=max(1, round(transient / T)), rtol=1e-9, atol=1e-9)
     Pxi, J = poincare_jacobian(xi, params)
     F = Pxi - xi
+    stalls = 0
     for _ in range(max_iter):
         dx = np.linalg.solve(J - np.eye(4), -F)
         lam = 1.0
         while True:
             cand = xi + lam * dx
             Fc = poincare_map(cand, params) - cand
-            if np.linalg.norm(Fc) < np.linalg.norm(F) or lam < 1e-3:
+            if np.linalg.norm(Fc) < np.linalg.norm(F):
+                stalls = 0
                 break
             lam *= 0.5
+            if lam < 1e-3:  # no descent: take the short step, give up after a few in a row
+                stalls += 1
+                if stalls >= 3:
+                    raise RuntimeError(f"Poincaré-map Newton iteration stalled near {xi} ({params})")
+                break
         xi = cand
         if np.linalg.norm(lam * dx) <= tol * max(1.0, np.linalg.norm(xi)):
             Pxi, J = poincare_jacobian(xi, params)
@@ -299,7 +306,7 @@ class OmegaSweep:
 
 def _stable_turning(xi_guess, params: TwoLinkParams):
     try:
-        orb = periodic_orbit(xi_guess, params)
+        orb = periodic_orbit(xi_guess, params, max_iter=15)
     except (RuntimeError, np.linalg.LinAlgError):
         return None
     return orb if (orb.stable and orb.turning) else None
