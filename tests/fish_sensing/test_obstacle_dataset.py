@@ -90,3 +90,21 @@ def test_sampling_function_draws_windows_between_steps_400_and_1000(generated):
     short = replace(data.train[0], t=data.train[0].t[:900])
     with pytest.raises(ValueError, match="S needs 1000"):
         s.sample([short], 3, np.random.default_rng(0))
+
+
+def test_a_failed_simulation_drops_that_run_only(generated, tmp_path, monkeypatch):
+    config, _ = generated
+    config = replace(config, cache_dir=str(tmp_path), scenario_values=(("diverge_above_b", 8.0),))
+    data = od.generate(config, processes=2, show_progress=False)
+    pos = od.positions(config)
+    expect = {s: int(np.sum(pos[s][:, 0] <= 8.0)) for s in od.SPLITS}
+    assert expect["train"] == 2  # the grid's b = 9 column fails
+    assert {s: len(data.split(s)) for s in od.SPLITS} == expect
+    assert len(data.failed) == sum(len(pos[s]) for s in od.SPLITS) - sum(expect.values())
+    assert all(f["b"] > 8.0 and "synthetic divergence" in f["error"] for f in data.failed)
+    # Failures are remembered: not simulated again unless asked to.
+    monkeypatch.setattr(od, "simulate", lambda *a, **k: pytest.fail("failed run was simulated again"))
+    assert len(od.generate(config, processes=1, show_progress=False).failed) == len(data.failed)
+    monkeypatch.undo()
+    retried = od.generate(replace(config, scenario_values=(("diverge_above_b", 8.0),)), 1, False, retry_failed=True)
+    assert len(retried.failed) == len(data.failed)

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from fish_sim import scenario as scenarios
-from fish_sim.models import Kinematics, PressureSample
+from fish_sim.models import Kinematics, PressureSample, SimulationDiverged
 
 NAME = "synthetic_obstacle"
 AMBIENT = 101325.0
@@ -33,8 +33,9 @@ class SyntheticObstacleModel:
 
     dt = 1.0 / 80.0
 
-    def __init__(self, b: float, d: float, seed: int, noise: float = 0.02):
+    def __init__(self, b: float, d: float, seed: int, noise: float = 0.02, diverge_above_b: float = 100.0):
         self.b, self.d = b, d
+        self.diverges = b > diverge_above_b  # to test how dataset generation handles a failed run
         self.time = 0.0
         self.rng = np.random.default_rng(seed)
         self.noise = noise
@@ -43,6 +44,8 @@ class SyntheticObstacleModel:
 
     def step(self, torque: float) -> None:
         self.time += self.dt
+        if self.diverges and self.time > 1.0:
+            raise SimulationDiverged(f"synthetic divergence at t={self.time:.3f} s")
 
     def _pressure(self, t: float) -> np.ndarray:
         b, d = self.b, self.d
@@ -83,8 +86,9 @@ def register_synthetic() -> str:
                     scenarios.ParamSpec("b", 6.0, "obstacle upstream distance [m]", 0.0, 20.0),
                     scenarios.ParamSpec("d", 0.5, "obstacle cross-stream offset [m]", -5.0, 5.0),
                     scenarios.ParamSpec("noise", 0.02, "sensor noise [Pa]", 0.0, 10.0),
+                    scenarios.ParamSpec("diverge_above_b", 100.0, "runs with a larger b fail", 0.0, 100.0),
                 ),
-                build=lambda v, seed: SyntheticObstacleModel(v["b"], v["d"], seed, v["noise"]),
+                build=lambda v, seed: SyntheticObstacleModel(v["b"], v["d"], seed, v["noise"], v["diverge_above_b"]),
                 rates={"lateral_line": 40.0},
             )
         )

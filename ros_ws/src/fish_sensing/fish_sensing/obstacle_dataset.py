@@ -21,7 +21,7 @@ import hashlib
 import json
 import multiprocessing
 import os
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -40,7 +40,9 @@ class DatasetConfig:
     grid: int = 6  # training positions on a grid x grid lattice
     n_val: int = 20
     n_test: int = 38
-    duration: float = 50.0  # simulated time per run [s]
+    # Simulated time per run [s]. The dissertation ran 50 s, but S only reads samples below
+    # tf = 1000, i.e. the first 25 s at 40 Hz, so the rest would cost panel-method time for nothing.
+    duration: float = 25.0
     sample_rate: float = 40.0  # lateral-line sampling [Hz]
     seed: int = 2023  # positions of the validation/test runs, and the seed of each run's model
     cache_dir: str = "out/datasets/obstacle"
@@ -91,6 +93,7 @@ class ObstacleDataset:
     train: list[Run]
     val: list[Run]
     test: list[Run]
+    failed: list[dict] = field(default_factory=list)  # runs whose simulation failed: split, index, b, d, error
 
     def split(self, name: str) -> list[Run]:
         if name not in SPLITS:
@@ -202,12 +205,24 @@ def load_run(path: Path) -> Run:
         )
 
 
-def _job(args) -> str:
+def _failure_path(path: Path) -> Path:
+    return path.with_suffix(".failed.json")
+
+
+def _job(args) -> tuple[str, str | None]:
+    """Simulate one run into its cache file; a run whose simulation fails leaves a .failed.json."""
     config, b, d, seed, path = args
     path = Path(path)
     if not path.is_file():
-        _save(path, simulate(config, b, d, seed))
-    return str(path)
+        try:
+            run = simulate(config, b, d, seed)
+        except (RuntimeError, ValueError, FloatingPointError) as err:
+            # SimulationDiverged is a RuntimeError; the run is dropped, not the whole dataset.
+            reason = f"{type(err).__name__}: {err}"
+            _failure_path(path).write_text(json.dumps({"b": b, "d": d, "seed": seed, "error": reason}))
+            return str(path), reason
+        _save(path, run)
+    return str(path), None
 
 
 def run_seed(config: DatasetConfig, split: str, index: int) -> int:
@@ -215,8 +230,14 @@ def run_seed(config: DatasetConfig, split: str, index: int) -> int:
     return int(np.random.SeedSequence([config.seed, SPLITS.index(split), index]).generate_state(1)[0] % (2**31 - 1))
 
 
-def generate(config: DatasetConfig, processes: int = 2, show_progress: bool = True) -> ObstacleDataset:
-    """Simulate the runs that are not cached yet (in parallel over processes) and load them all."""
+def generate(
+    config: DatasetConfig, processes: int = 2, show_progress: bool = True, retry_failed: bool = False
+) -> ObstacleDataset:
+    """Simulate the runs that are not cached yet (in parallel over processes) and load them all.
+
+    A run whose simulation fails (e.g. diverges) is recorded in the cache as failed, left out of
+    its split and listed in ``ObstacleDataset.failed``; it is not tried again unless retry_failed.
+    """
     cache = Path(config.cache_dir)
     cache.mkdir(parents=True, exist_ok=True)
     pos = positions(config)
@@ -226,26 +247,41 @@ def generate(config: DatasetConfig, processes: int = 2, show_progress: bool = Tr
             seed = run_seed(config, split, i)
             path = cache / f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
             where[(split, i)] = path
-            if not path.is_file():
+            if retry_failed:
+                _failure_path(path).unlink(missing_ok=True)
+            if not path.is_file() and not _failure_path(path).is_file():
                 jobs.append((config, float(b), float(d), seed, str(path)))
     if jobs:
         from tqdm import tqdm
 
         bar = tqdm(total=len(jobs), desc=f"{config.scenario} runs", disable=not show_progress, unit="run")
+
+        def done(result):
+            bar.update()
+            if result[1] is not None:
+                bar.write(f"run {Path(result[0]).name} failed: {result[1]}")
+
         if processes > 1 and len(jobs) > 1:
             # fork keeps scenarios registered by the parent (tests register synthetic ones).
             ctx = multiprocessing.get_context("fork")
             with ctx.Pool(min(processes, len(jobs))) as pool:
-                for _ in pool.imap_unordered(_job, jobs):
-                    bar.update()
+                for result in pool.imap_unordered(_job, jobs):
+                    done(result)
         else:
             for job in jobs:
-                _job(job)
-                bar.update()
+                done(_job(job))
         bar.close()
-    runs = {split: [load_run(where[(split, i)]) for i in range(len(pos[split]))] for split in SPLITS}
+    runs, failed = {}, []
+    for split in SPLITS:
+        runs[split] = []
+        for i in range(len(pos[split])):
+            path = where[(split, i)]
+            if path.is_file():
+                runs[split].append(load_run(path))
+            else:
+                failed.append({"split": split, "index": i, **json.loads(_failure_path(path).read_text())})
     (cache / "config.json").write_text(json.dumps(asdict(config), indent=1))
-    return ObstacleDataset(config, runs["train"], runs["val"], runs["test"])
+    return ObstacleDataset(config, runs["train"], runs["val"], runs["test"], failed)
 
 
 @dataclass(frozen=True)
@@ -298,13 +334,14 @@ def main(argv=None) -> None:
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument("--cache", default=DatasetConfig.cache_dir)
     parser.add_argument("--duration", type=float, default=None, help="simulated seconds per run")
+    parser.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
     args = parser.parse_args(argv)
     config = small_config() if args.small else DatasetConfig()
     config = replace(config, cache_dir=args.cache)
     if args.duration is not None:
         config = replace(config, duration=args.duration)
-    data = generate(config, processes=args.processes)
-    print(json.dumps({s: len(data.split(s)) for s in SPLITS} | {"cache": config.cache_dir}))
+    data = generate(config, processes=args.processes, retry_failed=args.retry_failed)
+    print(json.dumps({s: len(data.split(s)) for s in SPLITS} | {"failed": data.failed, "cache": config.cache_dir}))
 
 
 if __name__ == "__main__":

@@ -1,0 +1,53 @@
+"""The installed koopman_localizer executable, started the `ros2 run` way, over real DDS.
+
+It loads a tiny direct-mode estimator trained on SYNTHETIC data (test_koopman_localizer.py)
+through --params-file, to exercise the YAML form of the parameters as well.
+"""
+
+import math
+import signal
+import subprocess
+import sys
+
+import pytest
+from rclpy.qos import QoSProfile
+from test_koopman_localizer import lateral_line_msg, model_file, stream  # noqa: F401
+
+from fish_msgs.msg import LateralLine, ObstacleEstimate
+
+
+@pytest.fixture
+def localizer_process(model_file, tmp_path):  # noqa: F811
+    params = tmp_path / "koopman.yaml"
+    params.write_text(f"/**:\n  ros__parameters:\n    model_path: {model_file}\n    rate: 8.0\n")
+    cmd = [sys.executable, "-m", "fish_bringup.run", "fish_sensing", "koopman_localizer"]
+    cmd += ["--ros-args", "--params-file", str(params)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    yield proc
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def test_installed_localizer_estimates_and_survives_bad_samples(ros, localizer_process):
+    probe = ros.node("probe")
+    got = []
+    probe.create_subscription(ObstacleEstimate, "/fish/obstacle", got.append, 10)
+    pub = probe.create_publisher(LateralLine, "/fish/lateral_line", QoSProfile(depth=10))
+    assert ros.spin_until(lambda: pub.get_subscription_count() > 0, timeout=30.0), "localizer did not subscribe"
+    data = stream(samples=190)
+    for i, (t, p, amb) in enumerate(data):
+        if i == 20:  # refused, the window restarts and the node lives on
+            p = [math.nan] * 10
+        pub.publish(lateral_line_msg(t, p, amb))
+        ros.spin_until(lambda: False, timeout=0.005)  # paced: best effort drops bursts, and a gap restarts
+    assert ros.spin_until(lambda: len(got) >= 1, timeout=10.0), "no ObstacleEstimate from the process"
+    assert all(math.isfinite(m.b) and math.isfinite(m.d) and m.window_size == 150 for m in got)
+    localizer_process.send_signal(signal.SIGINT)
+    assert localizer_process.wait(timeout=10) == 0
+    log = localizer_process.stdout.read()
+    assert "non-finite values" in log and "direct_mode estimator" in log
