@@ -114,7 +114,6 @@ def _targets(spec: NetSpec, labels: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(labels[:, cols]))
 
 
-@torch.no_grad()
 def probabilities(net: WakeNet, x: np.ndarray, batch: int = 4096) -> list[np.ndarray]:
     """Softmax probabilities of each head for windows x (m, n_inputs, window) [rad/s]."""
     x = np.asarray(x, dtype=np.float32)
@@ -124,11 +123,12 @@ def probabilities(net: WakeNet, x: np.ndarray, batch: int = 4096) -> list[np.nda
         )
     if not np.all(np.isfinite(x)):
         raise ValueError("windows contain non-finite values")
-    net.eval()
+    # The network has no dropout or batch normalisation, so train/eval mode does not matter here.
     outs = [[] for _ in net.spec.heads]
-    for i in range(0, len(x), batch):
-        for k, lg in enumerate(net(torch.from_numpy(x[i : i + batch]))):
-            outs[k].append(torch.softmax(lg, dim=1).numpy())
+    with torch.inference_mode():
+        for i in range(0, len(x), batch):
+            for k, lg in enumerate(net(torch.from_numpy(x[i : i + batch]))):
+                outs[k].append(torch.softmax(lg, dim=1).numpy())
     return [np.concatenate(o) if o else np.zeros((0, len(lab))) for o, lab in zip(outs, net.spec.labels)]
 
 
