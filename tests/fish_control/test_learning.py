@@ -185,3 +185,29 @@ def test_curriculum_command_writes_curves_and_an_actor_with_manifest(tmp_path):
     assert math.isfinite(man["scores"]["sleigh_reward_pretrained"])
     assert "not in the simulator's registry" in man["scores"]["swimmer_skipped"]
     assert m["curriculum_wall_minutes"] > 0.0
+
+
+def test_curriculum_transfer_stage_runs_on_a_registry_plant_and_ships_its_actor(tmp_path):
+    # The registry's sleigh scenario stands in for the swimmer (same API: build, step, kinematics).
+    cfg = curriculum.load_config()
+    cfg["pretrain"]["duration"] = 3.0
+    cfg["sleigh_dpg"].update(
+        iterations=2,
+        compare_iterations=2,
+        eval_every=2,
+        episode_steps=10,
+        sample_size=20,
+        trajectories_per_batch=2,
+        updates_per_batch=2,
+    )
+    cfg["evaluation"].update(sleigh_steps=10, swimmer_steps=10)
+    cfg["swimmer"].update(scenario="sleigh", trajectories=2, episode_steps=10, fit_duration=5.0, updates_per_batch=2)
+    curriculum.run(cfg, tmp_path, stages=("sleigh",), progress=False, command="a")
+    m = curriculum.run(cfg, tmp_path, stages=("swimmer",), progress=False, command="b")
+    s = m["scores"]
+    assert m["stage"] == "swimmer" and s["swimmer_trajectories"] == 2
+    assert math.isfinite(s["swimmer_reward_per_step_curriculum"]) and math.isfinite(s["swimmer_reward_per_step_direct"])
+    assert "sleigh_reward_pretrained" in s  # carried over from the sleigh run's manifest
+    assert set(s["surrogate_fit"]) == {"A=1", "A=1.2"}
+    rows = (tmp_path / "learning_curve_swimmer_direct.csv").read_text().splitlines()
+    assert len(rows) == 1 + 1 + 2 * 2

@@ -9,8 +9,8 @@
       epochs: 5                     # (seed)
       minibatch: 32
     sleigh_dpg:
-      iterations: 1200              # DPG iterations on the sleigh (seed: until the reward levels off)
-      compare_iterations: 600       # the no-pre-training actor is trained this long, and compared at the same count
+      iterations: 900               # DPG iterations on the sleigh (seed: until the reward levels off)
+      compare_iterations: 450       # the no-pre-training actor is trained this long, and compared at the same count
       eval_every: 50                # greedy evaluation (u_t = 0.8, 1.5, 2.5; heading 0) every this many iterations
       updates_per_batch: 10         # n (seed)
       trajectories_per_batch: 10    # m (seed)
@@ -28,13 +28,13 @@
     swimmer:
       scenario: swim                # registry scenario of the free swimmer (skipped while it does not exist)
       body_length: 1.0              # [m] chord of the swimmer: states and targets in body lengths
-      trajectories: 6               # swimmer trajectories for transfer, and for the direct comparison (seed: 150)
+      trajectories: 5               # swimmer trajectories for transfer, and for the direct comparison (seed: 150)
       updates_per_batch: 10         # n (seed)
-      episode_steps: 600            # 60 s at 0.1 s
+      episode_steps: 300            # 30 s at 0.1 s
       sigma: 0.2                    # Gaussian exploration (seed)
       fit_amplitudes: [1.0, 1.2]    # tau = A sin t runs of eq. 2.11 (seed)
       fit_duration: 100.0           # [s] (seed)
     evaluation:
       speeds: [0.8, 1.5, 2.5]       # target speeds of Fig. 2.5 / 2.6 (seed)
       sleigh_steps: 1000            # 100 s
-      swimmer_steps: 600            # 60 s
+      swimmer_steps: 300            # 30 s

@@ -66,7 +66,8 @@ def dpg_config(section: dict, exploration: dpg.Exploration, **over) -> dpg.DPGCo
     kwargs = {k: v for k, v in section.items() if k in keys}
     kwargs.update(over)
     scale = float(section.get("schedule_scale", 1.0))
-    return dpg.DPGConfig(exploration=exploration, schedule=dpg.scaled_schedule(dpg.SEED_SCHEDULE, scale), **kwargs)
+    kwargs.setdefault("schedule", dpg.scaled_schedule(dpg.SEED_SCHEDULE, scale))
+    return dpg.DPGConfig(exploration=exploration, **kwargs)
 
 
 def sleigh_env_factory(preset: str, batch: int):
