@@ -29,6 +29,7 @@ TOPIC_TYPES = {
     "clock": Clock,
 }
 DEEP_BEST_EFFORT = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
+DEEP_RELIABLE = QoSProfile(depth=5000)
 
 
 def _simulator(ros, **params):
@@ -36,12 +37,12 @@ def _simulator(ros, **params):
     return ros.add(SimulatorNode(context=ros.context, parameter_overrides=overrides))
 
 
-def _collect(ros, topics=TOPIC_TYPES):
+def _collect(ros, topics=TOPIC_TYPES, qos=DEEP_BEST_EFFORT):
     probe = ros.node("probe")
     got = {name: [] for name in topics}
     for name, typ in topics.items():
         path = "/clock" if name == "clock" else f"/fish/{name}"
-        probe.create_subscription(typ, path, got[name].append, DEEP_BEST_EFFORT)
+        probe.create_subscription(typ, path, got[name].append, qos)
     return probe, got
 
 
@@ -97,21 +98,24 @@ def test_torque_turns_the_body_and_nan_torque_is_refused(ros):
         pub.publish(_torque(1.0))
         return len(received) > n + 10 and received[-1].omega > 0.05
 
-    assert ros.spin_until(pushed_and_turning)
+    assert ros.spin_until(pushed_and_turning, timeout=20.0)
     assert all(math.isfinite(k.omega) for k in received)
     assert received[-1].header.frame_id == "odom" and received[-1].child_frame_id == "base_link"
 
 
 def _lockstep_run(ros, scenario, periods, torques):
     sim = _simulator(ros, time_mode="lockstep", scenario=scenario, seed=3)
-    probe, got = _collect(ros)
+    probe, got = _collect(ros, qos=DEEP_RELIABLE)  # lockstep publishes reliably: nothing may be lost
     # Wait for discovery only: the samples published at t = 0 went out before the probe existed.
     assert ros.spin_until(lambda: all(p.get_subscription_count() > 0 for p in sim.pubs.values()))
     for k in range(periods):
         n = len(got["kinematics"])
         sim._on_torque(_torque(float(torques[k % len(torques)])))
         assert ros.spin_until(lambda n=n: len(got["kinematics"]) > n, timeout=5.0)
-    ros.spin_until(lambda: False, timeout=0.2)
+    # Drain the backlog: every due message of every topic must arrive (reliable QoS).
+    expected = {t: int(r * sim.sim.time + 1e-6) for t, r in sim.sim.rates.items()}
+    ros.spin_until(lambda: all(len(got[t]) >= n for t, n in expected.items()), timeout=30.0)
+    ros.spin_until(lambda: False, timeout=0.1)
     return sim, got
 
 

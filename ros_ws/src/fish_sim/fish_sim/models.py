@@ -14,10 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from fish_sim.physics import sleigh
+from fish_sim.physics.panel.errors import SimulationDiverged  # one error type for every model
 
-
-class SimulationDiverged(RuntimeError):
-    """The state became non-finite: the simulation stops instead of publishing junk."""
+__all__ = ["SimulationDiverged"]
 
 
 @dataclass(frozen=True)
@@ -191,3 +190,131 @@ class TwoLinkModel:
         return Truth(
             names=("eps", "gamma", "alpha", "c", "A", "Omega"), values=(p.eps, p.gamma, p.alpha, p.c, p.A, p.Omega)
         )
+
+
+def arc_length_stations(vertices: np.ndarray, n: int) -> np.ndarray:
+    """n points evenly spaced in arc length around a closed outline (n, 2), starting half a spacing
+    after vertex 0 (the trailing edge of a foil), so no sensor sits on the sharp edge."""
+    closed = np.vstack((vertices, vertices[:1]))
+    seg = np.hypot(*np.diff(closed, axis=0).T)
+    s = np.concatenate(([0.0], np.cumsum(seg)))
+    targets = (np.arange(n) + 0.5) / n * s[-1]
+    return np.column_stack((np.interp(targets, s, closed[:, 0]), np.interp(targets, s, closed[:, 1])))
+
+
+class LateralLineSensors:
+    """Pressure sensors at fixed body-frame positions on one body's surface (the lateral line).
+
+    A sensor reads the surface pressure of the panel midpoints, interpolated linearly in arc
+    length (periodic), plus the ambient pressure and seeded Gaussian noise of std ``noise`` [Pa].
+    """
+
+    def __init__(self, outline, n: int, ambient: float, noise: float, seed: int):
+        if n < 1:
+            raise ValueError(f"lateral line: number of sensors must be >= 1, got {n}")
+        if not (math.isfinite(noise) and noise >= 0.0):
+            raise ValueError(f"lateral line: noise must be finite and >= 0, got {noise}")
+        self.positions = arc_length_stations(outline.vertices, n)
+        mids = outline.mid
+        closed = np.vstack((outline.vertices, outline.vertices[:1]))
+        s_vert = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))))
+        self._perimeter = s_vert[-1]
+        self._s_mid = 0.5 * (s_vert[:-1] + s_vert[1:])
+        self._s_sensor = (np.arange(n) + 0.5) / n * self._perimeter
+        assert len(mids) == len(self._s_mid)
+        self.ambient = float(ambient)
+        self.noise = float(noise)
+        self._rng = np.random.default_rng(seed)
+
+    def sample(self, midpoint_pressure: np.ndarray) -> PressureSample:
+        p = np.interp(self._s_sensor, self._s_mid, midpoint_pressure, period=self._perimeter)
+        if self.noise > 0.0:
+            p = p + self._rng.normal(0.0, self.noise, p.shape)
+        return PressureSample(p + self.ambient, self.positions, self.ambient, self.noise**2)
+
+
+class PanelModel:
+    """A scenario on the vortex panel method (fish_sim.physics.panel): one or more bodies in a flow.
+
+    ``body`` is the robot's body (kinematics, lateral line); ``links`` the bodies of a multi-link
+    robot, head first, whose relative angles are reported as joints; ``torque_body`` the body
+    the reaction-wheel torque acts on (None: the torque command is not used).
+    """
+
+    def __init__(
+        self,
+        sim,
+        dt: float,
+        body: int = 0,
+        links=(),
+        link_names=(),
+        torque_body: int | None = 0,
+        sensors: LateralLineSensors | None = None,
+        truth: Truth | None = None,
+    ):
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+        self.sim = sim
+        self.dt = float(dt)
+        self.body = body
+        self.links = tuple(links)
+        self.link_names = tuple(link_names)
+        self.torque_body = torque_body
+        self.uses_torque = torque_body is not None
+        self.sensors = sensors
+        self._truth = truth or Truth((), ())
+        self._tau = np.zeros(len(sim.bodies))
+
+    @property
+    def time(self) -> float:
+        return self.sim.time
+
+    def step(self, torque: float) -> None:
+        if not math.isfinite(torque):
+            raise ValueError(f"torque must be finite, got {torque!r}")
+        if self.torque_body is not None:
+            self._tau[self.torque_body] = torque
+        self.sim.step(self.dt, self._tau)
+
+    def kinematics(self) -> Kinematics:
+        states = self.sim.states()
+        st = states[self.body]
+        x, y, th = (float(v) for v in st.pose)
+        u, v, w = (float(v) for v in st.velocity)
+        return Kinematics(
+            t=self.time,
+            x=x,
+            y=y,
+            heading=th,
+            u=u,
+            v=v,
+            omega=w,
+            link_names=self.link_names,
+            link_angles=tuple(float(states[b].pose[2]) for b in self.links),
+            link_rates=tuple(float(states[b].velocity[2]) for b in self.links),
+        )
+
+    def joints(self) -> JointSample | None:
+        if len(self.links) < 2:
+            return None
+        states = self.sim.states()
+        names, pos, vel = [], [], []
+        for a, b, name in zip(self.links[:-1], self.links[1:], self.link_names[1:]):
+            names.append(f"{name}_hinge")
+            pos.append(float(states[b].pose[2] - states[a].pose[2]))
+            vel.append(float(states[b].velocity[2] - states[a].velocity[2]))
+        return JointSample(tuple(names), tuple(pos), tuple(vel))
+
+    def lateral_line(self) -> PressureSample | None:
+        if self.sensors is None:
+            return None
+        return self.sensors.sample(self.sim.surface_pressure(self.body))
+
+    def outlines(self) -> list[np.ndarray]:
+        return self.sim.outlines()
+
+    def vortices(self) -> tuple[np.ndarray, np.ndarray] | None:
+        return self.sim.wake()
+
+    def truth(self) -> Truth:
+        return self._truth

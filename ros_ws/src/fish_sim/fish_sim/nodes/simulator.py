@@ -96,7 +96,10 @@ class SimulatorNode(Node):
         self.torque = TorqueInput(self._get("torque_limit"), self._get("torque_timeout"))
         self.stats = {"max_step_lag_ms": 0.0, "overruns": 0, "steps": 0, "refused_requests": 0}
 
-        sensor = qos_profile_sensor_data
+        # Real time: the sensor-data profile, as drivers publish. Lockstep: reliable, since a lost
+        # sample would stall the controller that closes the loop (a reliable publisher also serves
+        # best-effort subscribers).
+        sensor = QoSProfile(depth=100) if self.lockstep else qos_profile_sensor_data
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self.pubs = {
             "kinematics": self.create_publisher(BodyKinematics, "kinematics", sensor),
@@ -141,8 +144,9 @@ class SimulatorNode(Node):
         out = {}
         for topic in TOPICS:
             value = float(changes.get(f"rate.{topic}", self._get(f"rate.{topic}")))
-            if value < 0.0:
+            if value < 0.0:  # the scenario's rate, at most one message per model step
                 value = self.scenario.rates.get(topic, DEFAULT_RATES.get(topic, 0.0))
+                value = min(value, 1.0 / self.sim.dt)
             out[topic] = value
         if self.sim is not None and self.sim.model.lateral_line() is None:
             out["lateral_line"] = 0.0
