@@ -108,3 +108,12 @@ def test_a_failed_simulation_drops_that_run_only(generated, tmp_path, monkeypatc
     monkeypatch.undo()
     retried = od.generate(replace(config, scenario_values=(("diverge_above_b", 8.0),)), 1, False, retry_failed=True)
     assert len(retried.failed) == len(data.failed)
+
+
+def test_generation_of_some_splits_only(generated):
+    config, data = generated
+    only = od.generate(config, processes=1, show_progress=False, splits=("test",))
+    assert (len(only.train), len(only.val), len(only.test)) == (0, 0, 2)
+    np.testing.assert_array_equal(only.test[1].pressure, data.test[1].pressure)
+    with pytest.raises(ValueError, match="splits must be among"):
+        od.generate(config, splits=("training",))

@@ -231,18 +231,26 @@ def run_seed(config: DatasetConfig, split: str, index: int) -> int:
 
 
 def generate(
-    config: DatasetConfig, processes: int = 2, show_progress: bool = True, retry_failed: bool = False
+    config: DatasetConfig,
+    processes: int = 2,
+    show_progress: bool = True,
+    retry_failed: bool = False,
+    splits: tuple[str, ...] = SPLITS,
 ) -> ObstacleDataset:
-    """Simulate the runs that are not cached yet (in parallel over processes) and load them all.
+    """Simulate the runs of `splits` not cached yet (in parallel over processes) and load them.
 
+    Splits not asked for stay empty.
     A run whose simulation fails (e.g. diverges) is recorded in the cache as failed, left out of
     its split and listed in ``ObstacleDataset.failed``; it is not tried again unless retry_failed.
     """
     cache = Path(config.cache_dir)
     cache.mkdir(parents=True, exist_ok=True)
     pos = positions(config)
+    bad = sorted(set(splits) - set(SPLITS))
+    if bad:
+        raise ValueError(f"splits must be among {SPLITS}, got {bad}")
     jobs, where = [], {}
-    for split in SPLITS:
+    for split in splits:
         for i, (b, d) in enumerate(pos[split]):
             seed = run_seed(config, split, i)
             path = cache / f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
@@ -271,9 +279,8 @@ def generate(
             for job in jobs:
                 done(_job(job))
         bar.close()
-    runs, failed = {}, []
-    for split in SPLITS:
-        runs[split] = []
+    runs, failed = {s: [] for s in SPLITS}, []
+    for split in splits:
         for i in range(len(pos[split])):
             path = where[(split, i)]
             if path.is_file():

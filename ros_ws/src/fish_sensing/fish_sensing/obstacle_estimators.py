@@ -445,6 +445,18 @@ def shipped_folder() -> Path:
     return Path(__file__).resolve().parent / "models"
 
 
+def _score(out: Path, kinds, data: ObstacleDataset, manifest: dict) -> None:
+    """Test loss of the saved estimators on the testing dataset, into the manifest."""
+    test = testing_windows(data)
+    for kind in kinds:
+        est = ObstacleEstimator.load(model_path(out, kind))
+        score = mse(est.predict(test.pressure), test.targets)
+        manifest["estimators"].setdefault(kind, {})["test_mse"] = score
+        print(json.dumps({"kind": kind, "test_mse": score}), flush=True)
+    manifest["baseline_mse"] = baseline_mse(data, test)
+    manifest["n_test_windows"] = len(test)
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description="train the estimators of §5.4 on the obstacle dataset")
     parser.add_argument("--kinds", default="all", help=f"comma-separated subset of {KINDS}, or all")
@@ -458,45 +470,57 @@ def main(argv=None) -> None:
     parser.add_argument("--scenario", default=DatasetConfig.scenario)
     parser.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
     parser.add_argument("--curves", default="out/koopman/training_curves.json")
+    parser.add_argument("--no-score", action="store_true", help="train on T and V only; score on E later")
+    parser.add_argument("--score-only", action="store_true", help="only score the saved estimators on E")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
     kinds = KINDS if args.kinds == "all" else tuple(k.strip() for k in args.kinds.split(","))
+    bad = sorted(set(kinds) - set(KINDS))
+    if bad:
+        parser.error(f"unknown kinds {bad}; choose from {KINDS}")
     config = TrainConfig(runs=args.runs, max_epochs=args.max_epochs, min_epochs=args.min_epochs, seed=args.seed)
     dconfig = replace(DatasetConfig(), scenario=args.scenario, cache_dir=args.cache, duration=args.duration)
-    data = generate(dconfig, processes=args.processes)
-    test = testing_windows(data)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     manifest_path = out / "obstacle_manifest.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"estimators": {}}
+    command = "python -m fish_sensing.obstacle_estimators " + shlex.join(sys.argv[1:] if argv is None else argv)
+    now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
+    if args.score_only:
+        _score(out, kinds, generate(dconfig, processes=args.processes, splits=("test",)), manifest)
+        manifest["score_command"] = command
+        manifest_path.write_text(json.dumps(manifest, indent=1) + "\n")
+        return
+    splits = ("train", "val") if args.no_score else ("train", "val", "test")
+    data = generate(dconfig, processes=args.processes, splits=splits)
     curves = {}
     for kind in kinds:
         res = train(kind, data, config, log=lambda s: print(s, file=sys.stderr, flush=True))
-        est = res.estimator
-        score = mse(est.predict(test.pressure), test.targets)
-        est.meta = {"kind": kind, "best_run": res.best_run, "test_mse": score}
-        est.save(model_path(out, kind))
+        res.estimator.meta = {"kind": kind, "best_run": res.best_run, "min_val_loss": min(res.min_val_loss)}
+        res.estimator.save(model_path(out, kind))
         manifest["estimators"][kind] = {
             "file": model_path(out, kind).name,
+            "command": command,
+            "date": now,
+            "seed": args.seed,
+            "train_config": asdict(config),
             "best_run": res.best_run,
             "min_val_loss": res.min_val_loss,
             "epochs": res.epochs,
-            "test_mse": score,
             "train_seconds": round(res.seconds, 1),
         }
         curves[kind] = res.curves
-        print(json.dumps({"kind": kind, "test_mse": score, "best_val": min(res.min_val_loss)}), flush=True)
+        print(json.dumps({"kind": kind, "best_val": min(res.min_val_loss), "s": round(res.seconds)}), flush=True)
     manifest.update(
         {
-            "seed": args.seed,
-            "command": "python -m fish_sensing.obstacle_estimators " + shlex.join(argv or sys.argv[1:]),
-            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            "train_config": asdict(config),
             "dataset": asdict(dconfig),
-            "baseline_mse": baseline_mse(data, test),
+            "runs_failed": data.failed,
+            "n_runs": {s: len(data.split(s)) for s in ("train", "val")},
             "torch": torch.__version__,
         }
     )
+    if not args.no_score:
+        _score(out, kinds, data, manifest)
     manifest_path.write_text(json.dumps(manifest, indent=1) + "\n")
     Path(args.curves).parent.mkdir(parents=True, exist_ok=True)
     previous = json.loads(Path(args.curves).read_text()) if Path(args.curves).is_file() else {}
