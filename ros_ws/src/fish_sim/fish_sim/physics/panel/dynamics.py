@@ -47,12 +47,19 @@ class BodyInertia:
     mass: np.ndarray
     damping: np.ndarray
 
+    def __post_init__(self):
+        self.mass_inv = np.linalg.inv(self.mass)
+
 
 def rhs_body(inertia: BodyInertia, vel: np.ndarray, f_rest: np.ndarray, torque: float) -> np.ndarray:
     """Body-frame acceleration dV/dt of a free body from eq. (2)."""
-    f = f_rest - kirchhoff_coriolis(inertia.mass, vel) - inertia.damping * vel
-    f = f + np.array([0.0, 0.0, torque])
-    return np.linalg.solve(inertia.mass, f)
+    M = inertia.mass
+    p = M @ vel
+    u, v, w = vel
+    d = inertia.damping
+    f = np.array([f_rest[0] + w * p[1] - d[0] * u, f_rest[1] - w * p[0] - d[1] * v,
+                  f_rest[2] - (u * p[1] - v * p[0]) - d[2] * w + torque])
+    return inertia.mass_inv @ f
 
 
 class Mechanism:

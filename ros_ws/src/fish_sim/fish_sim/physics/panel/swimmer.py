@@ -20,16 +20,16 @@ from .simulation import RigidBody, Simulation
 class SwimmerParams:
     """Swimmer preset; lengths in m, density in kg/m^3, dissipation in N s/m (u, v) and N m s (omega)."""
 
-    chord: float = 1.0
+    chord: float = 2.0
     section: str = "0018"
     n_panels: int = 64
     fluid_density: float = 1.0
     body_density: float = 1.0  # neutrally buoyant
-    damping: tuple = (0.02, 0.02, 0.005)
-    blob_radius: float = 0.05
+    damping: tuple = (0.1, 0.1, 0.05)
+    blob_radius: float = 0.05  # in chords
     max_vortices: int = 120
-    merge_distance: float = 2.0
-    dt: float = 0.05
+    merge_distance: float = 2.0  # in chords
+    dt: float = 0.1  # s; a period of tau = sin t is 2 pi s
 
     def __post_init__(self):
         self.chord = positive("chord", self.chord)
@@ -44,10 +44,11 @@ class SwimmerParams:
 
 
 def make_swimmer(params: SwimmerParams | None = None, pose=(0.0, 0.0, 0.0)) -> Simulation:
-    """A swimmer at rest in still fluid, heading along world +x by default."""
+    """A swimmer at rest in still fluid, heading along world +x by default; step it with
+    ``sim.step(params.dt, torque=...)`` (N m per metre span)."""
     p = params or SwimmerParams()
     o = naca4(p.section, p.chord, p.n_panels)
     body = RigidBody(o, density=p.body_density, damping=p.damping, name="swimmer")
     flow = FlowParams(density=p.fluid_density, blob_radius=p.blob_radius * p.chord, max_vortices=p.max_vortices,
-                      merge_distance=p.merge_distance * p.chord)
+                      merge_distance=p.merge_distance * p.chord, reflect_depth=0.05 * p.chord)
     return Simulation([body], [FreeBody(0, pose=pose)], flow)
