@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from test_wake_synthetic import register, signal
+from test_wake_synthetic import LEVER, register, signal
 
 from fish_sensing import wake_cases, wake_dataset
 from fish_sensing.wake_dataset import CaseData, DatasetConfig, small_config
@@ -156,3 +156,12 @@ def test_a_diverged_run_is_reported_not_cached_and_retried(scenario, tmp_path, m
     monkeypatch.undo()
     again = wake_dataset.generate(cfg, tmp_path, processes=1, progress=False)
     assert not again.failed and len(again.runs) == 8
+
+
+def test_st_labels_use_the_lever_the_scenario_reports(scenario, tmp_path):
+    cfg = small_config(scenario, duration=50.0)
+    ds = wake_dataset.generate(cfg, tmp_path, processes=1, progress=False)
+    assert ds.lever_arm == LEVER != cfg.lever_arm
+    for (a, t, u), st in zip(ds.strouhal_combos, ds.strouhal_values):
+        assert st == pytest.approx(wake_dataset.strouhal(t, u, a, LEVER))
+    assert ds.label_values["St"] == ds.strouhal_values

@@ -15,10 +15,11 @@ import math
 import numpy as np
 
 from fish_sim import scenario as scenarios
-from fish_sim.models import Kinematics
+from fish_sim.models import Kinematics, Truth
 from fish_sim.scenario import ParamSpec, Scenario
 
 NAME = "synthetic_wake"
+LEVER = 0.05  # L of eq. 4.3 that the synthetic scenario reports in its ground truth [m]
 DT = 1.0 / 90.0
 
 
@@ -69,6 +70,9 @@ class SyntheticWakeModel:
 
     def lateral_line(self):
         return None
+
+    def truth(self):
+        return Truth(("A_deg", "lever"), (self.v["A_deg"], LEVER))
 
 
 def register() -> str:

@@ -237,9 +237,10 @@ class WakeDataset:
     config: DatasetConfig
     runs: list[WakeRun]
     failed: dict[str, str] = field(default_factory=dict)  # run key -> why its simulation failed
+    lever_arm: float | None = None  # L of eq. 4.3 [m]; None: the configuration's
 
     def __post_init__(self):
-        self.strouhal_combos, self.strouhal_values = strouhal_classes(self.config)
+        self.strouhal_combos, self.strouhal_values = strouhal_classes(self.config, self.lever_arm)
 
     @property
     def label_values(self) -> dict[str, tuple[float, ...]]:
@@ -261,15 +262,19 @@ class WakeDataset:
         return [r for r in self.runs if r.spec.body_case == body_case]
 
 
-def strouhal_classes(config: DatasetConfig) -> tuple[tuple[tuple[float, float, float], ...], tuple[float, ...]]:
+def strouhal_classes(
+    config: DatasetConfig, lever_arm: float | None = None
+) -> tuple[tuple[tuple[float, float, float], ...], tuple[float, ...]]:
     """The St labels: one per (A, T, u_inf) combination (D does not change St, §4.4.2), sorted by St.
 
     theta_M of eq. 4.3 is the nominal one-sided amplitude A: the square wave of §4.2 holds A
     between its rate-limited transitions, and the scenario's amplitude jitter has zero mean.
-    Two combinations can share a value (T u_inf equal); they stay separate labels.
+    Two combinations can share a value (T u_inf equal); they stay separate labels. L is lever_arm,
+    else the configuration's.
     """
+    lever = lever_arm or config.lever_arm
     combos = list(itertools.product(config.amplitudes_deg, config.periods, config.flow_speeds))
-    st = [strouhal(t, u, a, config.lever_arm) for a, t, u in combos]
+    st = [strouhal(t, u, a, lever) for a, t, u in combos]
     order = sorted(range(len(combos)), key=lambda i: (st[i], combos[i]))
     return tuple(combos[i] for i in order), tuple(st[i] for i in order)
 
@@ -319,7 +324,28 @@ def generate(
         if bar is not None:
             bar.close()
     ok = [s for s in specs if s.key not in failed and _cache_path(cache_dir, s).is_file()]
-    return WakeDataset(config, [_load_run(_cache_path(cache_dir, s), s) for s in ok], failed)
+    lever = _scenario_lever(config, cache_dir, specs[0])
+    return WakeDataset(config, [_load_run(_cache_path(cache_dir, s), s) for s in ok], failed, lever)
+
+
+def _scenario_lever(config: DatasetConfig, cache_dir: Path, spec: RunSpec) -> float | None:
+    """L of eq. 4.3 as the scenario reports it in its ground truth ("lever"), cached beside the runs.
+
+    The simulator's own St (ground_truth topic) then uses the same L as the labels.
+    """
+    path = cache_dir / "scenario.json"
+    if path.is_file():
+        return json.loads(path.read_text()).get("lever")
+    lever = None
+    try:
+        sc = _scenario(config)
+        truth = sc.build(sc.validate(_scenario_values(spec, config)), 0).truth()
+        if "lever" in truth.names:
+            lever = float(truth.values[truth.names.index("lever")])
+    except (ValueError, AttributeError, ArithmeticError, RuntimeError):
+        lever = None
+    path.write_text(json.dumps({"lever": lever}))
+    return lever
 
 
 # --- the time split and the windows of §4.3 ----------------------------------------------
