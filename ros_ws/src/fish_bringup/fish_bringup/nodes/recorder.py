@@ -15,6 +15,7 @@ from pathlib import Path
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
+from rclpy.exceptions import InvalidHandle
 from rclpy.node import Node
 
 from fish_bringup.bag import COMPRESSION, BagWriter
@@ -23,6 +24,7 @@ from fish_bringup.qos import subscription_qos_for
 from fish_sim.nodes.common import float_param, int_param, spin_node
 
 DEFAULT_EXCLUDE = ["/rosout", "/parameter_events"]
+DRAIN_MAX = 100  # messages taken per callback beyond the one the executor delivers
 
 
 def default_output() -> str:
@@ -65,6 +67,7 @@ class RecorderNode(Node):
             max_chunk_interval=float(self.get_parameter("max_chunk_interval").value),
         )
         self.subs: dict[str, tuple] = {}  # topic -> (subscription, channel id, reliability)
+        self.subs_by_channel: dict[int, object] = {}
         # Wall-clock timers: with use_sim_time a paused simulation must not stop discovery.
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         self.create_timer(float(self.get_parameter("discovery_period").value), self.discover, clock=steady)
@@ -122,8 +125,24 @@ class RecorderNode(Node):
         cls = cls or message_class(type_name)
         sub = self.create_subscription(cls, topic, partial(self._on_message, cid), qos_profile(qos), raw=True)
         self.subs[topic] = (sub, cid, qos.reliability)
+        self.subs_by_channel[cid] = sub
 
     def _on_message(self, cid: int, data: bytes, info=None) -> None:
+        self._write(cid, data, info)
+        # Take what else is waiting on this subscription now: one executor wake-up per burst
+        # instead of per message (the executor, not the writer, is what costs CPU here).
+        sub = self.subs_by_channel[cid]
+        for _ in range(DRAIN_MAX):
+            try:
+                with sub.handle:
+                    taken = sub.handle.take_message(sub.msg_type, True)
+            except InvalidHandle:
+                return
+            if taken is None:
+                return
+            self._write(cid, *taken)
+
+    def _write(self, cid: int, data: bytes, info) -> None:
         log_time = self.get_clock().now().nanoseconds
         publish_time = None
         if isinstance(info, dict) and info.get("source_timestamp"):
