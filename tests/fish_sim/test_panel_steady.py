@@ -4,10 +4,10 @@ import numpy as np
 import pytest
 
 from fish_sim.physics.panel.flow import FlowBody, FlowParams, Kinematics, PanelFlow
-from fish_sim.physics.panel.geometry import naca4
+from fish_sim.physics.panel.geometry import joukowski, naca4
 from fish_sim.physics.panel.kirchhoff import body_operators
 from fish_sim.physics.panel.threads import single_blas_thread
-from fish_sim.physics.panel.validation import circle_cp_error, ellipse_added_mass_error
+from fish_sim.physics.panel.validation import circle_cp_error, ellipse_added_mass_error, joukowski_errors
 
 
 @pytest.fixture(autouse=True)
@@ -50,3 +50,25 @@ def test_naca0012_lift_from_pressure_matches_kutta_joukowski():
     assert cl_p == pytest.approx(2 * np.pi * al * (1 + 0.77 * 0.12), rel=0.03)
     # Kutta: equal speeds leaving the trailing edge
     assert s.w_t[0] == pytest.approx(-s.w_t[-1], rel=1e-9)
+
+
+def test_joukowski_cp_and_lift_match_the_conformal_map():
+    rms, cl = joukowski_errors(80)
+    assert rms <= 0.02
+    assert cl <= 0.01
+
+
+def test_joukowski_cusp_needs_the_tapered_vortex_density():
+    # with the uniform density of a finite-angle edge the cusp forces a spurious aft loading
+    o_uniform, _ = joukowski(0.12, 1.0, 80, vortex_taper=0.0)
+    o_taper, _ = joukowski(0.12, 1.0, 80)
+    assert np.all(o_uniform.vortex_shape == 1.0)
+    assert o_taper.vortex_shape[0] < 0.2 and o_taper.vortex_shape[40] == 1.0
+    al = np.radians(5.0)
+    gammas = []
+    for o in (o_uniform, o_taper):
+        f = PanelFlow([FlowBody(o)], FlowParams(free_stream=(np.cos(al), np.sin(al))))
+        s = f.solve([Kinematics([0, 0, np.pi], [0, 0, 0])], steady=True)[0]
+        gammas.append(-s.gamma * o.vortex_weight)
+    exact = 4 * np.pi * joukowski(0.12, 1.0, 80)[1].radius * np.sin(al)
+    assert abs(gammas[1] / exact - 1) < 0.01 < abs(gammas[0] / exact - 1)

@@ -1,7 +1,8 @@
 """Unsteady Hess-Smith / Basu-Hancock vortex panel solver for several bodies in a free stream (§2.3.2).
 
 Each body is a closed polygon of source panels of strength sigma_i; a lifting body also carries one
-uniform vortex density gamma over all its panels (bound circulation Gamma_b = gamma * perimeter).  The
+vortex strength gamma, uniform over all its panels (bound circulation Gamma_b = gamma * perimeter; see
+:class:`~geometry.Outline` for the tapered density used at cusped edges).  The
 Neumann condition (u - v_body) . n = 0 holds at every panel midpoint.  Each lifting body sheds from its
 trailing edge: during a step the shed vorticity is a straight vortex panel leaving the trailing edge
 along the local relative flow, of length |w_TE| dt, with circulation -(Gamma_b(t+dt) - Gamma_b(t))
@@ -202,8 +203,9 @@ class PanelFlow:
         bt = np.zeros((Nt, nb))
         for b in range(nb):
             s = slice(self._offsets[b], self._offsets[b + 1])
-            bn[:, b] = vn[:, s].sum(axis=1)
-            bt[:, b] = vt[:, s].sum(axis=1)
+            shape = self.bodies[b].outline.vortex_shape
+            bn[:, b] = vn[:, s] @ shape
+            bt[:, b] = vt[:, s] @ shape
         return start, end, mid, t, n, length, sla.lu_factor(sn), st, bn, bt
 
     # ------------------------------------------------------------------ solve
@@ -229,7 +231,7 @@ class PanelFlow:
         rhs0 = -(ext * n).sum(axis=1)
         wt0 = (ext * t).sum(axis=1)
         lifting = [b for b in range(nb) if self.bodies[b].lifting]
-        gam_old = {b: self.bodies[b].circulation / self.bodies[b].outline.perimeter for b in lifting}
+        gam_old = {b: self.bodies[b].circulation / self.bodies[b].outline.vortex_weight for b in lifting}
         # unknowns: steady -> gamma of each lifting body; unsteady -> circulation shed at each sharp edge
         if steady:
             unknowns = [(b, self.bodies[b].outline.edges[0]) for b in lifting]
@@ -252,7 +254,7 @@ class PanelFlow:
             new_shed.append(sh)
             s_, _ = panel_influence(mid, sh["start"][None], sh["end"][None], sh["dir"][None], np.array([sh["length"]]))
             wv = np.column_stack([-s_[:, 0, 1], s_[:, 0, 0]]) / sh["length"]  # shed panel of unit circulation
-            L = self.bodies[b].outline.perimeter
+            L = self.bodies[b].outline.vortex_weight
             cols_n[:, c] = (wv * n).sum(axis=1) - bn[:, b] / L
             cols_t[:, c] = (wv * t).sum(axis=1) - bt[:, b] / L
         sig = sla.lu_solve(lu, np.column_stack([rhs0, -cols_n]))
@@ -283,7 +285,7 @@ class PanelFlow:
                 gam_new[b] = float(x[[u[0] for u in unknowns].index(b)])
             else:
                 shed_b = sum(x[c] for c, u in enumerate(unknowns) if u[0] == b)
-                gam_new[b] = gam_old[b] - shed_b / self.bodies[b].outline.perimeter
+                gam_new[b] = gam_old[b] - shed_b / self.bodies[b].outline.vortex_weight
         if not (np.all(np.isfinite(sigma)) and np.all(np.isfinite(w_t)) and np.all(np.isfinite(x))):
             raise SimulationDiverged(f"non-finite panel solution at t={self.time:.6g} s")
         surfaces = []
@@ -292,7 +294,7 @@ class PanelFlow:
             surfaces.append(Surface(mid[sl], n[sl], t[sl], length[sl], sigma[sl], gam_new.get(b, 0.0), w_t[sl], vb[sl],
                                     phis[b] @ coef))
         for b in lifting:
-            self.bodies[b].circulation = gam_new[b] * self.bodies[b].outline.perimeter
+            self.bodies[b].circulation = gam_new[b] * self.bodies[b].outline.vortex_weight
         for sh, g in zip(new_shed, x):
             sh["gamma"] = float(g)
         self._shed = new_shed
@@ -383,7 +385,7 @@ class PanelFlow:
         if self.surfaces is not None:
             start, end, t, length = self._panels
             sigma = np.concatenate([s.sigma for s in self.surfaces])
-            gam = np.concatenate([np.full(len(s.sigma), s.gamma) for s in self.surfaces])
+            gam = np.concatenate([s.gamma * b.outline.vortex_shape for s, b in zip(self.surfaces, self.bodies)])
             u += panel_velocity(points, start, t, length, sigma, gam)
             if include_shed:
                 for sh in self._shed:

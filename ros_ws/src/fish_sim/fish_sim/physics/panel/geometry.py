@@ -21,18 +21,23 @@ from .errors import finite, positive
 class Outline:
     """A panelled closed body outline in its body frame.
 
-    ``vertices`` (N, 2) in metres, counter-clockwise; ``lifting`` marks a body that carries a uniform
-    vortex strength and sheds a wake from its sharp ``edges`` (vertex indices; vertex 0 by default).
+    ``vertices`` (N, 2) in metres, counter-clockwise; ``lifting`` marks a body that carries one vortex
+    strength and sheds a wake from its sharp ``edges`` (vertex indices; vertex 0 by default).  The vortex
+    density is uniform (§2.3.2) unless ``vortex_taper`` > 0 (m): then it is gamma * sqrt(min(1, d / taper))
+    with d the distance to the nearest sharp edge, so that the loading vanishes at a cusped edge, where a
+    uniform density forces a loading that constant sources cannot cancel.
     """
 
     vertices: np.ndarray
     lifting: bool = False
     name: str = "body"
     edges: tuple = ()
+    vortex_taper: float = 0.0
     start: np.ndarray = field(init=False, repr=False)
     end: np.ndarray = field(init=False, repr=False)
     mid: np.ndarray = field(init=False, repr=False)
     tangent: np.ndarray = field(init=False, repr=False)
+    vortex_shape: np.ndarray = field(init=False, repr=False)
     normal: np.ndarray = field(init=False, repr=False)
     length: np.ndarray = field(init=False, repr=False)
 
@@ -63,6 +68,15 @@ class Outline:
         object.__setattr__(self, "tangent", t)
         object.__setattr__(self, "normal", np.column_stack([t[:, 1], -t[:, 0]]))
         object.__setattr__(self, "length", ln)
+        taper = float(finite(f"{self.name}.vortex_taper", self.vortex_taper))
+        if taper < 0:
+            raise ValueError(f"{self.name}.vortex_taper must be >= 0, got {self.vortex_taper!r}")
+        shape = np.ones(len(v))
+        if taper > 0 and edges:
+            mid = 0.5 * (a + b)
+            d = np.min([np.hypot(*(mid - v[e]).T) for e in edges], axis=0)
+            shape = np.sqrt(np.clip(d / taper, 0.0, 1.0))
+        object.__setattr__(self, "vortex_shape", shape)
 
     @property
     def n_panels(self) -> int:
@@ -71,6 +85,11 @@ class Outline:
     @property
     def perimeter(self) -> float:
         return float(self.length.sum())
+
+    @property
+    def vortex_weight(self) -> float:
+        """Bound circulation per unit vortex strength, sum of shape * length (m)."""
+        return float((self.vortex_shape * self.length).sum())
 
     @property
     def trailing_edge(self) -> np.ndarray:
@@ -228,10 +247,13 @@ class JoukowskiParams:
         return 2 * self.c - (le + self.c**2 / le)
 
 
-def joukowski(thickness: float = 0.12, chord: float = 1.0, n_panels: int = 160) -> tuple[Outline, JoukowskiParams]:
+def joukowski(thickness: float = 0.12, chord: float = 1.0, n_panels: int = 160,
+              vortex_taper: float = 0.3) -> tuple[Outline, JoukowskiParams]:
     """Symmetric Joukowski foil of the given thickness ratio; returns the outline and its map parameters.
 
-    Circle points are uniform in the circle angle, which the map clusters at the trailing edge.
+    Circle points are uniform in the circle angle, which the map clusters at the trailing edge.  The
+    trailing edge is a cusp, so the vortex density is tapered over ``vortex_taper`` chords (see
+    :class:`Outline`); ``vortex_taper=0`` gives the uniform density.
     """
     thickness = positive("thickness", thickness)
     chord = positive("chord", chord)
@@ -263,7 +285,7 @@ def joukowski(thickness: float = 0.12, chord: float = 1.0, n_panels: int = 160) 
     pts = -np.column_stack([zm.real, zm.imag])  # turn by pi: LE to +x; orientation stays counter-clockwise
     centred = _centered(pts)
     shift = (pts - centred)[0]
-    return Outline(centred, lifting=True, name="joukowski"), JoukowskiParams(c=c, m=m, shift=shift, circle_angles=nu)
+    return Outline(centred, lifting=True, name="joukowski", vortex_taper=vortex_taper * chord), JoukowskiParams(c=c, m=m, shift=shift, circle_angles=nu)
 
 
 def ellipse(a: float = 1.0, b: float = 0.5, n_panels: int = 128) -> Outline:

@@ -39,7 +39,7 @@ class BodyOperators:
 
     src_n: np.ndarray  # (N, N) normal velocity at midpoints per unit source density
     src_t: np.ndarray  # (N, N) tangential velocity per unit source density
-    vor_n: np.ndarray  # (N,) normal velocity per unit uniform vortex density on the whole body
+    vor_n: np.ndarray  # (N,) normal velocity per unit vortex strength (density gamma * vortex_shape)
     vor_t: np.ndarray  # (N,)
     lu: tuple  # LU factors of src_n
     ngen: np.ndarray  # (N, 3) generalized normals
@@ -72,7 +72,7 @@ def body_operators(outline: Outline) -> BodyOperators:
     # p_i = V^T Q_i V with Q_i = -1/2 (ng ng^T + ut ut^T) + (ng ng^T + tb ut^T) sym
     q = -0.5 * (np.einsum("ia,ib->iab", ng, ng) + np.einsum("ia,ib->iab", ut, ut))
     q += np.einsum("ia,ib->iab", ng, ng) + 0.5 * (np.einsum("ia,ib->iab", tb, ut) + np.einsum("ia,ib->iab", ut, tb))
-    return BodyOperators(sn, st, vn.sum(axis=1), vt.sum(axis=1), lu, ng, ut, phi, ma, q)
+    return BodyOperators(sn, st, vn @ outline.vortex_shape, vt @ outline.vortex_shape, lu, ng, ut, phi, ma, q)
 
 
 def kirchhoff_coriolis(mass: np.ndarray, vel: np.ndarray) -> np.ndarray:

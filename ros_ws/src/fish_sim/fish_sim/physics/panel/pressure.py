@@ -103,7 +103,8 @@ def dphi_dt(flow: PanelFlow, points: np.ndarray, dt: float | None) -> np.ndarray
     for b, (body, s, k) in enumerate(zip(flow.bodies, flow.surfaces, flow.kin)):
         sl = slice(off[b], off[b + 1])
         st_, t_, l_ = start[sl], t[sl], length[sl]
-        u_body = panel_velocity(points, st_, t_, l_, s.sigma, np.full(len(s.sigma), s.gamma))
+        shape = body.outline.vortex_shape
+        u_body = panel_velocity(points, st_, t_, l_, s.sigma, s.gamma * shape)
         out -= (_body_velocity_at(points, k.pose, k.velocity) * u_body).sum(axis=1)
         if flow.prev_surfaces is None or not dt:
             continue
@@ -112,7 +113,7 @@ def dphi_dt(flow: PanelFlow, points: np.ndarray, dt: float | None) -> np.ndarray
         sheds = [sh for sh in flow._shed if sh["body"] == b]
         if not sheds:
             continue
-        L = body.outline.perimeter
+        L = body.outline.vortex_weight
         cj = s.mid
         thj = np.arctan2(points[:, 1, None] - cj[None, :, 1], points[:, 0, None] - cj[None, :, 0])
         for sh in sheds:
@@ -123,9 +124,9 @@ def dphi_dt(flow: PanelFlow, points: np.ndarray, dt: float | None) -> np.ndarray
             te = sh["start"]
             tht = np.arctan2(points[:, 1] - te[1], points[:, 0] - te[0])
             # cut from each bound element to the edge (inside the body) and on along the shed panel
-            pair = (_wrap(tht[:, None] - thj) * (l_ / L)[None, :]).sum(axis=1) / (2 * np.pi)
+            pair = (_wrap(tht[:, None] - thj) * (shape * l_ / L)[None, :]).sum(axis=1) / (2 * np.pi)
             pair += _wrap(ths - tht) / (2 * np.pi)
-            out += rate * (Rs[:, 0] / sh["length"] - R.sum(axis=1) / L + pair)
+            out += rate * (Rs[:, 0] / sh["length"] - (R @ shape) / L + pair)
     return out
 
 

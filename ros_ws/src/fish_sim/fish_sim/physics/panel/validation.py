@@ -40,7 +40,10 @@ def joukowski_exact_cp(params, alpha: float, nu: np.ndarray) -> np.ndarray:
     return 1.0 - np.abs(W / (1.0 - c * c / zeta**2)) ** 2
 
 
-def joukowski_errors(n_panels: int = 160, thickness: float = 0.12, alpha_deg: float = 5.0) -> tuple[float, float]:
+JOUKOWSKI_PANELS = 160
+
+
+def joukowski_errors(n_panels: int = JOUKOWSKI_PANELS, thickness: float = 0.12, alpha_deg: float = 5.0) -> tuple[float, float]:
     """(rms Cp error without the two trailing-edge panels, relative Cl error from the pressure)."""
     o, jp = joukowski(thickness, 1.0, n_panels)
     al = np.radians(alpha_deg)
@@ -86,7 +89,7 @@ def wagner_case(n_panels: int = 80, dt: float = 0.02, s_max: float = 20.0, alpha
     fp = FlowParams(free_stream=(np.cos(al), np.sin(al)), blob_radius=blob_radius, max_vortices=max_vortices,
                     merge_distance=3.0)
     steady = PanelFlow([FlowBody(o)], fp).solve([Kinematics([0, 0, np.pi], [0, 0, 0])], steady=True)[0]
-    l_inf = -steady.gamma * o.perimeter  # rho U Gamma with rho = U = 1
+    l_inf = -steady.gamma * o.vortex_weight  # rho U Gamma with rho = U = 1
     sim = Simulation([RigidBody(o)], [Prescribed(0, fixed((0, 0, np.pi)))], fp)
     s, lr, circ = [], [], []
     while 2.0 * sim.time < s_max - 1e-9:
