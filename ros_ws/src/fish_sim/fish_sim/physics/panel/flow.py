@@ -43,6 +43,14 @@ class Kinematics:
         self.pose = finite("pose", self.pose).reshape(3)
         self.velocity = finite("velocity", self.velocity).reshape(3)
 
+    @classmethod
+    def trusted(cls, pose, velocity) -> Kinematics:
+        """Construct from arrays already checked to be finite (3,) floats."""
+        k = cls.__new__(cls)
+        k.pose = np.asarray(pose, float).reshape(3)
+        k.velocity = np.asarray(velocity, float).reshape(3)
+        return k
+
 
 @dataclass
 class Surface:
@@ -335,6 +343,22 @@ class PanelFlow:
                 old[c] = (ph_b[c] - ph_a[c])[0]
         Ab, Aa = wt_all[i_before], wt_all[i_after]
         dph = ph_b - ph_a
+        if nu == 1:
+            # one shedding edge: the same Newton iteration in scalars
+            a0, a1, b0, b1 = float(Ab[0, 0]), float(Ab[0, 1]), float(Aa[0, 0]), float(Aa[0, 1])
+            d0, d1 = float(dph[0, 0]), float(dph[0, 1])
+            xs, o, c = float(x[0]), float(old[0]), float(cv[0])
+            for _ in range(P.kutta_iterations):
+                wb_, wa_ = a0 + a1 * xs, b0 + b1 * xs
+                res = -(d0 + d1 * xs - o) / dt - 0.5 * (wb_ * wb_ - wa_ * wa_) + c
+                jac = -d1 / dt - (wb_ * a1 - wa_ * b1)
+                dx = -res / jac
+                xs += dx
+                if abs(dx) <= P.kutta_tol * (1.0 + abs(xs)):
+                    break
+            if not np.isfinite(xs):
+                raise SimulationDiverged(f"Kutta iteration did not converge at t={self.time:.6g} s")
+            return np.array([xs])
         for _ in range(P.kutta_iterations):
             coef = np.concatenate([[1.0], x])
             wb_, wa_ = Ab @ coef, Aa @ coef
@@ -490,6 +514,12 @@ class PanelFlow:
             self.reflected += len(idx)
 
     def _merge(self):
+        """Merge far-wake blob pairs until at most ``max_vortices`` per shedding edge remain.
+
+        Blobs are kept in order of birth.  Among the 32 oldest blobs farther than ``merge_distance`` from
+        every body the closest pair is merged (pairs of one sign preferred, distances of mixed pairs
+        counted double) into one blob at the circulation-weighted centre.
+        """
         P = self.params
         w = self.wake
         nshed = max(1, sum(len(b.outline.edges) for b in self.bodies if b.shedding))
@@ -498,19 +528,18 @@ class PanelFlow:
             far = np.ones(len(w), dtype=bool)
             if self.kin is not None and P.merge_distance > 0:
                 for k in self.kin:
-                    far &= np.hypot(*(w.positions - k.pose[:2]).T) > P.merge_distance
-            cand = np.nonzero(far)[0]
+                    d = w.positions - k.pose[:2]
+                    far &= (d * d).sum(axis=1) > P.merge_distance**2
+            cand = np.flatnonzero(far)[:32]
             if len(cand) < 2:
-                cand = np.argsort(w.birth)[: max(2, len(w) // 2)]
-            # among the oldest candidates, merge the closest pair, preferring pairs of one sign
-            cand = cand[np.argsort(w.birth[cand])][: min(len(cand), 64)]
+                cand = np.arange(min(len(w), 32))
             pos = w.positions[cand]
             d2 = ((pos[:, None, :] - pos[None, :, :]) ** 2).sum(axis=-1)
-            same = np.sign(w.gammas[cand])[:, None] == np.sign(w.gammas[cand])[None, :]
-            d2 = np.where(same, d2, 4.0 * d2 + 1e-12)
+            sg = np.sign(w.gammas[cand])
+            d2 = np.where(sg[:, None] == sg[None, :], d2, 4.0 * d2 + 1e-12)
             np.fill_diagonal(d2, np.inf)
-            i, j = np.unravel_index(np.argmin(d2), d2.shape)
-            i, j = cand[i], cand[j]
+            a, b = np.unravel_index(np.argmin(d2), d2.shape)
+            i, j = min(cand[a], cand[b]), max(cand[a], cand[b])
             gi, gj = w.gammas[i], w.gammas[j]
             gs = gi + gj
             if np.sign(gi) == np.sign(gj) and gs != 0.0:
@@ -520,7 +549,6 @@ class PanelFlow:
                 pos_new = (ai * w.positions[i] + aj * w.positions[j]) / max(ai + aj, 1e-300)
             w.positions[i] = pos_new
             w.gammas[i] = gs
-            w.birth[i] = min(w.birth[i], w.birth[j])
             mask = np.ones(len(w), dtype=bool)
             mask[j] = False
             w.keep(mask)

@@ -85,7 +85,7 @@ class Simulation:
                 if not (np.all(np.isfinite(pose)) and np.all(np.isfinite(vel))):
                     raise SimulationDiverged(
                         f"non-finite state of body {b} ({self.bodies[b].name}) at t={t:.6g} s: pose {pose}, velocity {vel}")
-                kin[b] = Kinematics(pose, vel)
+                kin[b] = Kinematics.trusted(pose, vel)
         return kin
 
     def _torques(self, torque) -> np.ndarray | Callable:
@@ -107,9 +107,14 @@ class Simulation:
         """
         dt = positive("dt", dt)
         tq = self._torques(torque)
+        nb = len(self.bodies)
         if callable(tq):
             def tfn(t):
-                return finite("torque", np.broadcast_to(np.asarray(tq(t), float), (len(self.bodies),)))
+                v = tq(t)
+                arr = np.full(nb, float(v)) if np.ndim(v) == 0 else np.asarray(v, float).reshape(nb)
+                if not np.isfinite(arr).all():
+                    raise ValueError(f"torque must be finite, got {v!r} at t={t:.6g} s")
+                return arr
         else:
             def tfn(t, _v=tq):
                 return _v
