@@ -108,3 +108,24 @@ def test_turning_limit_cycle_is_a_stable_fixed_point_of_the_poincare_map():
     integral = np.trapezoid(div, t)
     # (the smallest multiplier, ~5e-8, limits the finite-difference accuracy of det J_p)
     assert np.log(abs(np.linalg.det(orb.jac))) == pytest.approx(integral, rel=1e-2)
+
+
+def _dominant(signal: np.ndarray, n_periods: int) -> int:
+    """Index of the largest non-zero Fourier harmonic, in multiples of the forcing frequency."""
+    spec = np.abs(np.fft.rfft(signal - signal.mean()))
+    return int(np.argmax(spec[1:]) + 1) / n_periods
+
+
+def test_straight_limit_cycle_has_zero_mean_turning_and_u_at_twice_the_frequency():
+    """Fig. 3.5: δ oscillates about 0, ω1 averages to 0, u_x oscillates at 2Ω (figure-8 in u-ω1)."""
+    p = TwoLinkParams(eps=0.15, c=0.001, A=1.0, Omega=21.0)
+    orb = analysis.periodic_orbit([15.0, 0.0, 0.0, 0.0], p, transient=20.0)
+    assert orb.stable and not orb.turning
+    cyc = analysis.sample_cycle(orb, n=256, n_periods=4)[:-1]
+    assert abs(cyc[:, 1].mean()) < 1e-6 * np.ptp(cyc[:, 1])
+    assert abs(cyc[:, 3].mean()) < 1e-6
+    assert _dominant(cyc[:, 1], 4) == 1 and _dominant(cyc[:, 0], 4) == 2
+    # Mean power balance over a period (eq. 3.13): damping loss = forcing input.
+    t = np.linspace(0.0, p.period, 257)
+    one = analysis.sample_cycle(orb, n=256)
+    assert np.trapezoid(model.power(t, one, p), t) == pytest.approx(0.0, abs=1e-6)

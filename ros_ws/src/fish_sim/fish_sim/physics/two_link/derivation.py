@@ -95,6 +95,18 @@ INERTIA_READINGS = {
 }
 
 
+def _eliminate_heading(expr: sp.Expr, th1: sp.Symbol) -> sp.Expr:
+    """Expand the trigonometry of θ1 and δ and reduce modulo sin²θ1 + cos²θ1 = 1.
+
+    The remainder is the canonical form; for the reduced equations it no longer contains θ1,
+    which derive() then checks (a cheap, exact replacement for trigsimp).
+    """
+    s1, c1 = sp.symbols("s1 c1", real=True)
+    e = sp.expand(sp.expand_trig(sp.expand(expr))).subs({sp.sin(th1): s1, sp.cos(th1): c1})
+    rem = sp.reduced(e, [s1**2 + c1**2 - 1], s1, c1)[1]
+    return sp.expand(rem.subs({s1: sp.sin(th1), c1: sp.cos(th1)}))
+
+
 @functools.lru_cache(maxsize=1)
 def derive() -> ReducedEquations:
     """Derive the rescaled reduced equations (eq. 3.5) from the Lagrangian; cached.
@@ -150,14 +162,14 @@ def derive() -> ReducedEquations:
     # Lagrange-d'Alembert: project on S, which annihilates the constraint force Wᵀ λ.
     red = (S.T * EL).subs(subs_acc).subs(subs_vel)
     red = red.subs(th2, th1 + delta)
-    red = sp.Matrix([sp.expand(sp.trigsimp(sp.expand_trig(sp.expand(r)))) for r in red])
+    red = sp.Matrix([_eliminate_heading(r, th1) for r in red])
     # Symmetry reduction: the equations must not depend on the group variables (x1, y1, θ1).
     for r in red:
         assert not (r.free_symbols & {x1, y1, th1}), "reduced equations depend on the group"
     N_dim = red.jacobian(vd)
     rest = sp.expand(red - N_dim * vd)  # N v' + rest = 0  =>  g + f = -rest
     E_dim = sp.expand(T.subs(subs_vel).subs(th2, th1 + delta) + K * delta**2 / 2)
-    E_dim = sp.expand(sp.trigsimp(sp.expand_trig(E_dim)))
+    E_dim = _eliminate_heading(E_dim, th1)
 
     # §3.2 link properties and rescaling; rows are divided by their units (m l for the u-row,
     # m l² for the ω-rows) and the result must be free of m and l.
@@ -178,9 +190,10 @@ def derive() -> ReducedEquations:
     # v' rescales like v: U' = l u_x'.
     col_scale = sp.diag(l, 1, 1)
     row_scale = sp.diag(1 / (m * l), 1 / (m * l**2), 1 / (m * l**2))
-    N = sp.simplify(row_scale * N_dim.subs(phys) * col_scale)
-    gf = sp.Matrix([sp.expand(sp.simplify(e)) for e in (-row_scale * rest.subs(phys))])
-    energy = sp.expand(sp.simplify(E_dim.subs(phys) / (m * l**2)))
+    # Every term is a monomial in m and l, so expansion cancels the units exactly.
+    N = (row_scale * N_dim.subs(phys) * col_scale).applyfunc(sp.expand)
+    gf = (-row_scale * rest.subs(phys)).applyfunc(sp.expand)
+    energy = sp.expand(E_dim.subs(phys) / (m * l**2))
     for e in list(N) + list(gf) + [energy]:
         assert not (e.free_symbols & {m, l}), "rescaling left m or l behind"
     N = N.applyfunc(lambda e: sp.collect(sp.expand(e), [sp.cos(delta), sp.sin(delta)]))
