@@ -83,12 +83,15 @@ def _build_swim(v, seed):
         chord=v["chord"],
         n_panels=v["n_panels"],
         damping=(v["c_u"], v["c_v"], v["c_omega"]),
+        fluid_density=v["density"],
+        body_density=v["density"],
         max_vortices=v["max_vortices"],
         dt=v["dt"],
     )
     sim = make_swimmer(params)
     sensors = LateralLineSensors(sim.bodies[0].outline, v["n_sensors"], P_ATM, v["pressure_noise"], seed)
-    truth = Truth(("chord", "c_u", "c_v", "c_omega"), (v["chord"], v["c_u"], v["c_v"], v["c_omega"]))
+    names = ("chord", "density", "c_u", "c_v", "c_omega")
+    truth = Truth(names, tuple(float(v[n]) for n in names))
     return PanelModel(sim, v["dt"], body=0, torque_body=0, sensors=sensors, truth=truth)
 
 
@@ -99,6 +102,9 @@ register(
         params=(
             ParamSpec("chord", 1.0, "chord [m]", 0.01, 100.0),
             ParamSpec("n_panels", 64, "panels on the body", 16, 400),
+            # Density of the fluid and of the (neutrally buoyant) body. Scaling it together with the
+            # dissipation only rescales the torque: (rho, c) with tau behaves as (1, c/rho) with tau/rho.
+            ParamSpec("density", 1.0, "fluid and body density [kg/m^3]", 1e-3, 1e4),
             ParamSpec("c_u", 0.02, "linear dissipation of u [N s/m]", 0.0, 100.0),
             ParamSpec("c_v", 0.02, "linear dissipation of v [N s/m]", 0.0, 100.0),
             ParamSpec("c_omega", 0.005, "linear dissipation of omega [N m s]", 0.0, 100.0),
