@@ -229,11 +229,16 @@ def main(argv=None) -> int:
         "minirocket_accuracy": mini if have_sktime else None,
         "inference_ms_per_window": timing,
     }
+    missing = [c for c in wake_cases.CASE_NAMES if c not in accuracy_out]
+    if missing:
+        report["cases_without_models"] = missing
+    report["bounds_head_and_tail"] = None
     if "head_and_tail" in accuracy_out:
         a = accuracy_out["head_and_tail"]
         report["bounds_head_and_tail"] = {h: {"bound": b, "value": a[h], "met": a[h] >= b} for h, b in BOUNDS.items()}
         if timing is not None:
             report["bounds_head_and_tail"]["inference_ms"] = {"bound": 2.0, "value": timing, "met": timing < 2.0}
+    report["passive_tail_effect"] = None  # needs the coupled head and the fixed assembly
     if "head" in accuracy_out and "fixed" in accuracy_out:
         # §4.4.2: the coupled head classifies St better than the fixed assembly (0.94 vs 0.88 there).
         def mean_restarts(case):
