@@ -10,7 +10,7 @@ nodes:
     executable: simulator
     parameters_file: pkg://fish_sim/config/sleigh.yaml   # the scenario file of fish_sim
     parameters:
-      real_time_factor: 10.0
+      real_time_factor: 5.0         # 60 s of simulated time in 12 s of wall time
       start_paused: true        # the demo calls /fish/pause (data=false) once the gait is connected
   - name: gait
     package: fish_sim
