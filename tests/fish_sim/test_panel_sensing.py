@@ -90,3 +90,10 @@ def test_lateral_line_bad_input():
         LateralLine(sim, noise_std=float("nan"))
     with pytest.raises(ValueError, match="positions"):
         LateralLine(sim, positions=[[np.nan, 0.0]])
+
+
+def test_field_bad_points_are_rejected(heaving):
+    with pytest.raises(ValueError, match="points"):
+        heaving.field(np.array([[np.nan, 0.0]]))
+    with pytest.raises(ValueError, match="points"):
+        heaving.field(np.zeros((3, 3)))

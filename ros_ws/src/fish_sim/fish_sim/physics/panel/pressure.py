@@ -134,10 +134,20 @@ def field(flow: PanelFlow, points: np.ndarray, dt: float | None) -> tuple[np.nda
     """Velocity (P, 2) in m/s and pressure (P,) in Pa relative to the far-field pressure at world points,
     from the Euler equation for the irrotational flow outside the bodies and blob cores."""
     points = np.atleast_2d(np.asarray(points, float))
-    u = flow.velocity(points)
+    if points.ndim != 2 or points.shape[1] != 2:
+        raise ValueError(f"points must have shape (P, 2), got {points.shape}")
+    if not np.all(np.isfinite(points)):
+        raise ValueError("points must be finite")
     rho = flow.params.density
     U = flow.U
-    p = 0.5 * rho * (U @ U - (u * u).sum(axis=1)) - rho * dphi_dt(flow, points, dt)
+    u = np.empty((len(points), 2))
+    p = np.empty(len(points))
+    chunk = 4096  # bounds the (P, N) work arrays for large sampling grids
+    for k in range(0, len(points), chunk):
+        pts = points[k:k + chunk]
+        uk = flow.velocity(pts)
+        u[k:k + chunk] = uk
+        p[k:k + chunk] = 0.5 * rho * (U @ U - (uk * uk).sum(axis=1)) - rho * dphi_dt(flow, pts, dt)
     return u, p
 
 
