@@ -122,7 +122,10 @@ def test_compose_builds_the_same_graph_in_one_process(ros):
     ros.nodes.extend(nodes)  # torn down by the fixture
     sim, gait = nodes
     assert sim.get_fully_qualified_name() == "/fish/simulator" and gait.get_fully_qualified_name() == "/fish/gait"
-    assert sim.get_parameter("start_paused").value is True and sim.get_parameter("real_time_factor").value == 10.0
+    assert (
+        sim.get_parameter("start_paused").value is True
+        and sim.get_parameter("real_time_factor").value == config.node("simulator").parameters["real_time_factor"]
+    )
     assert math.isclose(gait.get_parameter("phase").value, math.pi / 2)  # from the gait's parameter file
     received = []
     probe = ros.node("probe")
