@@ -4,7 +4,12 @@ A tiny direct-mode estimator is trained on the synthetic stand-in scenario
 (test_obstacle_synthetic.py); the node gets it through its model_path parameter.
 """
 
+import atexit
+import functools
 import math
+import shutil
+import tempfile
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,10 +21,12 @@ from fish_sensing import obstacle_dataset as od
 from fish_sensing import obstacle_estimators as oe
 
 
-@pytest.fixture(scope="module")
-def model_file(tmp_path_factory):
+@functools.lru_cache(maxsize=1)
+def _tiny_model() -> Path:
+    # Trained once per test session: the replay and process tests import this module too.
     torch.set_num_threads(1)
-    folder = tmp_path_factory.mktemp("koopman")
+    folder = Path(tempfile.mkdtemp(prefix="koopman_test_"))
+    atexit.register(shutil.rmtree, folder, True)
     config = od.DatasetConfig(
         scenario=register_synthetic(), grid=3, n_val=2, n_test=0, duration=25.0, cache_dir=str(folder)
     )
@@ -29,6 +36,13 @@ def model_file(tmp_path_factory):
     path = folder / "obstacle_direct_mode.pt"
     est.save(path)
     return path
+
+
+@pytest.fixture
+def model_file():
+    """A tiny direct-mode estimator trained on the synthetic scenario (file shared by the session)."""
+    path = _tiny_model()
+    yield path
 
 
 def stream(b=6.3, d=0.35, seed=11, samples=400):
