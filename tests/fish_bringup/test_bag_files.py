@@ -149,3 +149,15 @@ def test_recovery_in_place_returns_every_complete_chunk(tmp_path):
     assert info.topics[KIN].count == 60 and info.topics[CMD].count == 60
     # the recovered channels keep their recorded QoS metadata
     assert qos_list_from_yaml(info.topics[KIN].metadata["offered_qos_profiles"])[0].reliability == "best_effort"
+
+
+def test_recovering_a_bare_mcap_file_makes_a_bag_folder_beside_it(tmp_path):
+    sent = _kill9_copy(tmp_path, cut_inside_chunk=3)
+    bare = tmp_path / "run.mcap"
+    os.replace(tmp_path / "bag" / "bag_0.mcap", bare)
+    report, folder = recover(bare)
+    assert folder == tmp_path / "run" and sorted(p.name for p in folder.iterdir()) == ["metadata.yaml", "run_0.mcap"]
+    assert bare.is_file()  # the damaged original is left as it was
+    meta = yaml.safe_load((folder / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["relative_file_paths"] == ["run_0.mcap"] and meta["message_count"] == 60
+    assert [(m.topic, m.data) for m in read_messages(folder, decode=False)] == [x for c in sent[:3] for x in c]

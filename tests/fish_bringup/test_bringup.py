@@ -1,6 +1,7 @@
 """Bring-up: configs, the CLI (crash reporting, SIGINT without orphans), composition in one process."""
 
 import math
+import os
 import re
 import signal
 import subprocess
@@ -114,6 +115,29 @@ def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
     assert proc.returncode == 0, "".join(lines) + out
     assert "stopped: simulator exit code 0, gait exit code 0" in out
     assert not [name for name, pid in pids.items() if _alive(pid)]
+
+
+def test_children_go_when_bringup_is_killed(tmp_path):
+    proc = _bringup("demo", "--timeout", "60")
+    pids = {}
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        line = proc.stdout.readline()
+        m = re.search(r"\[bringup\] started (\w+) \(.*pid (\d+)\)", line)
+        if m:
+            pids[m.group(1)] = int(m.group(2))
+        if not line or "is up" in line:
+            break
+    assert set(pids) == {"simulator", "gait"}
+    proc.kill()  # no chance to clean up: the kernel's parent-death signal must stop the children
+    proc.wait()
+    end = time.monotonic() + 20
+    while time.monotonic() < end and any(_alive(p) for p in pids.values()):
+        time.sleep(0.1)
+    left = [name for name, pid in pids.items() if _alive(pid)]
+    for name in left:
+        os.kill(pids[name], signal.SIGKILL)
+    assert not left
 
 
 def test_compose_builds_the_same_graph_in_one_process(ros):

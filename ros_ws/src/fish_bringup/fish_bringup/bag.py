@@ -91,6 +91,7 @@ class BagWriter:
         max_chunk_interval: float = 1.0,
         schema_loader=None,
         ros_distro: str | None = None,
+        file_name: str | None = None,
     ):
         if compression not in COMPRESSION:
             raise ValueError(f"compression must be one of {sorted(COMPRESSION)}, got {compression!r}")
@@ -98,7 +99,7 @@ class BagWriter:
         if self.folder.exists() and any(self.folder.iterdir()):
             raise BagExists(f"bag folder {self.folder} exists and is not empty; choose another output")
         self.folder.mkdir(parents=True, exist_ok=True)
-        self.file = self.folder / bag_file_name(self.folder)
+        self.file = self.folder / (file_name or bag_file_name(self.folder))
         self._stream = _WriteThrough(self.file)
         self._writer = Writer(self._stream, chunk_size=chunk_size, compression=COMPRESSION[compression])
         self._writer.start(profile="ros2", library=LIBRARY)

@@ -20,13 +20,15 @@ from dataclasses import dataclass, field
 from fish_bringup.executables import resolve_executable
 
 _PR_SET_PDEATHSIG = 1
+try:  # looked up here, not in the child: between fork and exec only the call itself runs
+    _prctl = ctypes.CDLL(None, use_errno=True).prctl
+except (OSError, AttributeError):  # not Linux
+    _prctl = None
 
 
 def _die_with_parent() -> None:  # runs in the child between fork and exec
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
-    except (OSError, AttributeError):
-        pass
+    if _prctl is not None:
+        _prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM))
 
 
 @dataclass

@@ -142,13 +142,15 @@ def recover(path: str | os.PathLike, output: str | os.PathLike | None = None) ->
     if in_place:
         folder = src.parent if Path(path).is_dir() else src.with_suffix("")
         target = folder.with_name(folder.name + ".recovering")
+        name = bag_file_name(folder)
     else:
         folder = target = Path(output)
+        name = None
     report = ScanReport(file=src)
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     cids: dict[int, int] = {}
-    writer = BagWriter(target)
+    writer = BagWriter(target, file_name=name)
     try:
         for r in iter_records(src, report):
             if isinstance(r, Schema):
@@ -171,15 +173,10 @@ def recover(path: str | os.PathLike, output: str | os.PathLike | None = None) ->
     finally:
         writer.close()
     if in_place:
-        if Path(path).is_dir():
-            damaged = src.with_name(src.name + ".damaged")
-            os.replace(src, damaged)
-            os.replace(target / bag_file_name(target), folder / bag_file_name(folder))
-            meta = (target / "metadata.yaml").read_text().replace(bag_file_name(target), bag_file_name(folder))
-            (folder / "metadata.yaml").write_text(meta)
-            for leftover in target.iterdir():
-                leftover.unlink()
-            target.rmdir()
-        else:
-            os.replace(target, folder)
+        folder.mkdir(exist_ok=True)
+        if src.parent == folder:  # keep the damaged file beside the repaired one
+            os.replace(src, src.with_name(src.name + ".damaged"))
+        for produced in (target / name, target / "metadata.yaml"):
+            os.replace(produced, folder / produced.name)
+        target.rmdir()
     return report, folder

@@ -11,7 +11,7 @@ import threading
 import time
 
 import rclpy
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile
@@ -41,7 +41,6 @@ class PlayerNode(Node):
         self.declare_parameter(
             "wait_for_subscribers", False, d(description="wait (up to 30 s) until every topic has a subscriber")
         )
-        self.add_on_set_parameters_callback(lambda ps: SetParametersResult(successful=True))
 
         path = self.get_parameter("bag").value
         if not path:
