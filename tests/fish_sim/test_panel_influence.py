@@ -90,3 +90,20 @@ def test_blob_velocity_matches_reference_and_point_vortex_far_away():
                                atol=1e-13)
     u = blob_velocity(np.array([[100.0, 0.0]]), np.zeros((1, 2)), np.array([2 * np.pi]), 0.05)
     np.testing.assert_allclose(u, [[0.0, 0.01]], rtol=1e-6)
+
+
+def test_panel_potentials_match_quadrature_reference():
+    from fish_sim.physics.panel.influence import panel_potentials, panel_potentials_reference
+
+    o, pts, _ = _setup(5)
+    far = pts[o.n_panels:]
+    s, v = panel_potentials(far, o.start, o.tangent, o.length)
+    s_ref, v_ref = panel_potentials_reference(far, o.start, o.end, n_gauss=200)
+    np.testing.assert_allclose(s, s_ref, atol=1e-10)
+    np.testing.assert_allclose(v, v_ref, atol=1e-10)
+    # the gradient of the source potential is the source velocity
+    h = 1e-6
+    sx = (panel_potentials(far + [h, 0], o.start, o.tangent, o.length)[0]
+          - panel_potentials(far - [h, 0], o.start, o.tangent, o.length)[0]) / (2 * h)
+    s_vel, _ = panel_influence(far, o.start, o.end, o.tangent, o.length)
+    np.testing.assert_allclose(sx, s_vel[..., 0], atol=1e-7)
