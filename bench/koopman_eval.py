@@ -104,6 +104,56 @@ def fig_modes(run, sampler: Sampler, path: Path) -> None:
     plt.close(fig)
 
 
+def field_modes(b: float, d: float, duration: float, t0: float, rank: int, path: Path, grid: int = 24) -> dict:
+    """Fig. 5.5 (field): truncated DMD (eqs. 5.15-5.21) of the pressure field between plate and foil.
+
+    Simulates the obstacle scenario once at (b, d) and samples the field pressure on a grid x grid/2
+    lattice around the bodies at 40 Hz from t0 to duration [s]. Uses the panel model's field sampler
+    (model.sim.field), which only the panel scenarios have.
+    """
+    from fish_sim import scenario as scenarios
+
+    sc = scenarios.get("obstacle")
+    model = sc.build(sc.validate({"b": b, "d": d}), 0)
+    if not hasattr(getattr(model, "sim", None), "field"):
+        raise RuntimeError("the obstacle model has no field sampler")
+    xs = np.linspace(-b - 1.0, 2.0, grid)
+    ys = np.linspace(-1.5, 1.5 + d, grid // 2)
+    pts = np.array([(x, y) for x in xs for y in ys])
+    steps = int(round(1.0 / (40.0 * model.dt)))
+    snaps, surface = [], []
+    while model.time < duration - 1e-9:
+        for _ in range(steps):
+            model.step(0.0)
+        if model.time >= t0 - 1e-9:
+            snaps.append(model.sim.field(pts)[1])
+            s = model.lateral_line()
+            surface.append(s.pressure - s.ambient)
+    snaps = np.array(snaps).T
+    ok = np.all(np.isfinite(snaps), axis=1)  # points inside a body or blob core give no pressure
+    field_res = dmd.truncated_dmd(snaps[ok], rank=rank)
+    surf_res = dmd.exact_dmd(np.array(surface).T)
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4))
+    for res, name in ((surf_res, "surface (exact DMD)"), (field_res, f"field (rank {rank})")):
+        a = np.sort(np.abs(res.amplitudes))[::-1]
+        axes[0].plot(np.arange(1, len(a) + 1), np.cumsum(a) / a.sum(), "o-", label=name)
+    axes[0].axhline(0.85, color="gray", lw=0.8)
+    axes[0].set(xlabel="modes", ylabel="cumulative |alpha| (fraction)", ylim=(0, 1.02))
+    axes[0].legend(fontsize=8)
+    theta = np.linspace(0, 2 * np.pi, 200)
+    for ax, res, name in ((axes[1], surf_res, "Lambda (surface)"), (axes[2], field_res, "Lambda_f (field)")):
+        top = np.argsort(-np.abs(res.amplitudes))[:5]
+        ax.plot(np.cos(theta), np.sin(theta), "k-", lw=0.6)
+        ax.scatter(res.eigenvalues.real, res.eigenvalues.imag, c="k", s=12)
+        ax.scatter(res.eigenvalues[top].real, res.eigenvalues[top].imag, facecolors="none", edgecolors="r", s=80)
+        ax.set(aspect="equal", xlim=(-1.1, 1.1), ylim=(-1.1, 1.1), title=name)
+    fig.suptitle(f"b = {b:.2f} m, d = {d:.2f} m, {snaps.shape[1]} snapshots, {int(ok.sum())} field points")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return {"field_points": int(ok.sum()), "snapshots": int(snaps.shape[1])}
+
+
 def fig_curves(curves: dict, path: Path) -> None:
     """Fig. 5.8: validation loss per epoch, range over runs shaded, mean as a line."""
     fig, ax = plt.subplots(figsize=(7, 4))
@@ -147,6 +197,10 @@ def main(argv=None) -> dict:
     parser.add_argument("--figures", default=str(ROOT / "out" / "figures" / "koopman"))
     parser.add_argument("--curves", default=str(ROOT / "out" / "koopman" / "training_curves.json"))
     parser.add_argument("--processes", type=int, default=2)
+    parser.add_argument(
+        "--field", action="store_true", help="also simulate b = 8.15, d = 0.18 with field sampling (Fig. 5.5 field)"
+    )
+    parser.add_argument("--field-duration", type=float, default=25.0, help="[s]; snapshots from 10 s on")
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
 
@@ -182,6 +236,12 @@ def main(argv=None) -> dict:
     near = min(data.test, key=lambda r: (r.b - 8.15) ** 2 + (r.d - 0.18) ** 2)
     fig_modes(near, sampler, figs / "fig5_5_modes.png")
     written.append("fig5_5_modes.png")
+    field_info = None
+    if args.field:
+        field_info = field_modes(
+            8.15, 0.18, args.field_duration, min(10.0, args.field_duration / 2), 10, figs / "fig5_5_field.png"
+        )
+        written.append("fig5_5_field.png")
     curves_path = Path(args.curves)
     if curves_path.is_file():
         fig_curves(json.loads(curves_path.read_text()), figs / "fig5_8_training.png")
@@ -204,6 +264,7 @@ def main(argv=None) -> dict:
         "scenario": args.scenario,
         "dataset_seconds": round(t_data, 1),
         "missing_models": missing,
+        "field": field_info,
         "figures": [str(figs / f) for f in written],
     }
     print(json.dumps(result))

@@ -445,6 +445,25 @@ def shipped_folder() -> Path:
     return Path(__file__).resolve().parent / "models"
 
 
+def _source_state() -> dict:
+    """Commit of the source tree and whether the physics (fish_sim) had uncommitted changes."""
+    import subprocess
+
+    here = Path(__file__).resolve().parent
+    try:
+        head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=10)
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--", "../../fish_sim"],
+            cwd=here,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return {}
+    return {"commit": head.stdout.strip(), "fish_sim_uncommitted": bool(dirty.stdout.strip())}
+
+
 def _score(out: Path, kinds, data: ObstacleDataset, manifest: dict) -> None:
     """Test loss of the saved estimators on the testing dataset, into the manifest."""
     test = testing_windows(data)
@@ -517,6 +536,7 @@ def main(argv=None) -> None:
             "runs_failed": data.failed,
             "n_runs": {s: len(data.split(s)) for s in ("train", "val")},
             "torch": torch.__version__,
+            "source": _source_state(),
         }
     )
     if not args.no_score:
