@@ -159,3 +159,14 @@ def test_compose_builds_the_same_graph_in_one_process(ros):
     future = pause.call_async(SetBool.Request(data=False))
     assert ros.spin_until(future.done, 10.0) and future.result().success
     assert ros.spin_until(lambda: received and received[-1].header.stamp.sec >= 1, 20.0)
+
+
+def test_launch_file_builds_its_nodes_from_the_graph_config():
+    from pathlib import Path
+
+    launch = (
+        Path(resolve_executable("fish_bringup", "bringup")).parents[2] / "share/fish_bringup/launch/graph.launch.py"
+    )
+    source = launch.read_text()
+    compile(source, str(launch), "exec")  # launch itself has no wheel: check it is valid Python
+    assert "load_graph(" in source and "generate_launch_description" in source

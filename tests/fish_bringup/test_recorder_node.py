@@ -107,3 +107,23 @@ def test_topic_list_and_sim_time_log_times(ros, tmp_path):
     assert {m.topic for m in msgs} == {"/fish/torque_cmd"}
     assert [m.log_time_ns for m in msgs] == [100_000_000_000] * 5
     assert [m.message.torque for m in msgs] == [0.0, 1.0, 2.0, 3.0, 4.0]
+
+
+def test_a_best_effort_publisher_joining_a_reliable_topic_is_heard(ros, tmp_path):
+    probe = ros.node("source")
+    rec = _recorder(ros, tmp_path / "bag", discovery_period=0.05)
+    reliable = probe.create_publisher(TorqueCommand, "/mix", 10)
+    assert ros.spin_until(lambda: reliable.get_subscription_count() == 1, 10.0)
+    assert rec.subs["/mix"][2] == "reliable"
+    best_effort = probe.create_publisher(TorqueCommand, "/mix", qos_profile_sensor_data)
+    # a reliable subscription cannot match it: the recorder must re-subscribe best effort
+    assert ros.spin_until(lambda: rec.subs["/mix"][2] == "best_effort" and best_effort.get_subscription_count(), 10.0)
+    assert ros.spin_until(lambda: reliable.get_subscription_count() == 1, 10.0)
+    for i in range(5):
+        best_effort.publish(TorqueCommand(torque=float(i)))
+        reliable.publish(TorqueCommand(torque=100.0 + i))
+        ros.spin_until(lambda: False, 0.01)
+    assert ros.spin_until(lambda: rec.writer.message_count >= 10, 5.0)
+    rec.writer.close()
+    got = sorted(m.message.torque for m in read_messages(tmp_path / "bag"))
+    assert got == [0.0, 1.0, 2.0, 3.0, 4.0, 100.0, 101.0, 102.0, 103.0, 104.0]
