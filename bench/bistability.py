@@ -105,14 +105,16 @@ def fig_buckled_branches(p: model.TwoLinkParams, eps_l: dict) -> None:
                 ax.plot(e, yu, "--", color=colors[k])
                 ax.plot(e[0], y[0], "^", color=colors[k])
                 ax.plot(e[-1], y[-1], "o", color=colors[k])
-            am.plot(mu.real, mu.imag, "-" if j == 0 else ":", color=colors[k], label=f"E={E:.0f}" if j == 0 else None)
+            # Markers, not lines: μ1 switches between a real eigenvalue and a complex pair along ε.
+            am.plot(mu.real, np.abs(mu.imag), "." if j == 0 else "x", ms=3, color=colors[k],
+                    label=f"E={E:.0f}" if j == 0 else None)
     au.set(xlabel="ε", ylabel="u_x*", title="Fig. 3.3: buckled fixed points")
     aw.set(xlabel="ε", ylabel="ω1*")
     au.legend()
     fig3.tight_layout()
     fig3.savefig(FIG / "fig3_3_buckled_fixed_points.png", dpi=120)
     am.axvline(0.0, color="k", lw=0.5)
-    am.set(xlabel="Re μ1", ylabel="Im μ1", title="Fig. 3.4: μ1 at forward buckled points")
+    am.set(xlabel="Re μ1", ylabel="|Im μ1|", title="Fig. 3.4: μ1 at forward buckled points (x: lower |ω1*|)")
     am.legend()
     fig4.tight_layout()
     fig4.savefig(FIG / "fig3_4_buckled_eigenvalues.png", dpi=120)

@@ -129,3 +129,18 @@ def test_straight_limit_cycle_has_zero_mean_turning_and_u_at_twice_the_frequency
     t = np.linspace(0.0, p.period, 257)
     one = analysis.sample_cycle(orb, n=256)
     assert np.trapezoid(model.power(t, one, p), t) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_turning_cycle_loses_stability_through_a_real_multiplier_near_omega_18_7():
+    """Fig. 3.7: continuing the A = 1 turning cycle down in Ω, |η1| → 1 (real) before Ω = 18.5."""
+    p = TwoLinkParams(eps=0.15, c=0.001, A=1.0, Omega=21.0)
+    orb = analysis.periodic_orbit(analysis.turning_cycle_guess(300.0, p), p, transient=20.0)
+    eta1 = [abs(orb.multipliers[0])]
+    for om in (20.0, 19.0, 18.75):
+        orb = analysis.periodic_orbit(orb.xi, p.replace(Omega=om))
+        assert orb.stable and orb.turning
+        eta1.append(abs(orb.multipliers[0]))
+    assert np.all(np.diff(eta1) > 0) and eta1[-1] > 0.99
+    assert abs(orb.multipliers[0].imag) < 1e-9
+    with pytest.raises(RuntimeError):
+        analysis.periodic_orbit(orb.xi, p.replace(Omega=18.5), max_iter=8)
