@@ -43,11 +43,7 @@ UNITS = {"T": "s", "A": "deg", "u_inf": "m/s", "St": ""}
 
 
 def dataset_config(manifest: dict) -> DatasetConfig:
-    d = dict(manifest["dataset"])
-    for k in ("amplitudes_deg", "periods", "flow_speeds", "distances", "body_cases"):
-        d[k] = tuple(d[k])
-    d["scenario_values"] = tuple(tuple(p) for p in d.get("scenario_values", ()))
-    return DatasetConfig(**d)
+    return DatasetConfig.from_dict(manifest["dataset"])
 
 
 def accuracy(probs: dict[str, np.ndarray], labels: np.ndarray) -> dict[str, float]:

@@ -154,6 +154,7 @@ def test_train_command_writes_loadable_models_and_a_manifest(tmp_path):
     out = tmp_path / "models"
     argv = ["--scenario", register(), "--small", "--duration", "50", "--cases", "head", "--restarts", "2"]
     argv += ["--max-iterations", "2", "--train-per-run", "5", "--test-per-run", "5", "--processes", "1"]
+    argv += ["--select-windows", "80"]
     argv += ["--cache", str(tmp_path / "cache"), "--out", str(out)]
     assert wake_classifier._train_command(argv) == 0
     manifest = json.loads((out / "wake_manifest.json").read_text())
@@ -164,3 +165,9 @@ def test_train_command_writes_loadable_models_and_a_manifest(tmp_path):
     clf = WakeClassifier.load("head", out)
     assert clf.channels == ("head",)
     assert manifest["dataset"]["scenario"] == "synthetic_wake"
+    # a second data case on the same data joins the manifest; its dataset then covers both body cases
+    argv[argv.index("head")] = "tail_alone"
+    assert wake_classifier._train_command(argv + ["--tasks", "st"]) == 0
+    manifest = json.loads((out / "wake_manifest.json").read_text())
+    assert set(manifest["models"]) == {"head/params", "head/st", "tail_alone/st"}
+    assert manifest["dataset"]["body_cases"] == ["pinned", "tail"]

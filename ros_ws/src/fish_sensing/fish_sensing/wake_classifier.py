@@ -347,6 +347,7 @@ class WakeClassifier:
 def _train_command(argv=None) -> int:
     """Generate (or load) the dataset, train every data case's two networks, write models + manifest."""
     import argparse
+    import dataclasses
     import datetime
     import hashlib
     import platform
@@ -369,6 +370,7 @@ def _train_command(argv=None) -> int:
     ap.add_argument("--scenario", default="wake_tunnel", help="scenario of the fish_sim registry")
     ap.add_argument("--small", action="store_true", help="the small test grid of wake_dataset.small_config")
     ap.add_argument("--train-per-run", type=int, default=TrainConfig.train_per_run)
+    ap.add_argument("--select-windows", type=int, default=TrainConfig.select_windows, help="ranking the K networks")
     ap.add_argument("--cache", type=Path, default=None, help="dataset cache folder (default out/wake_dataset)")
     ap.add_argument("--test-per-run", type=int, default=200)
     ap.add_argument("--out", type=Path, default=shipped_model_dir())
@@ -382,6 +384,15 @@ def _train_command(argv=None) -> int:
     if args.distances:
         ds_kwargs["distances"] = tuple(args.distances)
     ds_config = small_config(**ds_kwargs) if args.small else DatasetConfig(**ds_kwargs)
+    manifest_path = args.out / "wake_manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"models": {}}
+    old = manifest.get("dataset")
+    if old and DatasetConfig.from_dict(old).digest() == ds_config.digest():
+        # Same data, other body cases: the manifest's dataset covers every shipped model's runs.
+        merged = tuple(dict.fromkeys(tuple(old["body_cases"]) + ds_config.body_cases))
+        ds_config = dataclasses.replace(ds_config, body_cases=merged)
+    elif old:
+        manifest["models"] = {}  # other data: the older models are retrained or dropped
     t0 = time.perf_counter()
     dataset = generate(ds_config, args.cache, processes=args.processes)
     gen_s = time.perf_counter() - t0
@@ -390,10 +401,9 @@ def _train_command(argv=None) -> int:
         max_iterations=args.max_iterations,
         batch_size=args.batch_size,
         train_per_run=args.train_per_run,
+        select_windows=args.select_windows,
         seed=args.seed,
     )
-    manifest_path = args.out / "wake_manifest.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"models": {}}
     for case in args.cases:
         data = CaseData(dataset, wake_cases.get(case))
         test = report_windows(data, args.test_per_run, args.seed)

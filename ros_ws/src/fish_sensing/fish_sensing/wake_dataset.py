@@ -100,6 +100,15 @@ class DatasetConfig:
                 f"it must be at least {WINDOW / min(SPLIT) / self.sample_rate:.1f} s"
             )
 
+    @classmethod
+    def from_dict(cls, d: dict) -> DatasetConfig:
+        """The configuration of asdict(config) (e.g. read back from JSON)."""
+        d = dict(d)
+        for k in ("amplitudes_deg", "periods", "flow_speeds", "distances", "body_cases"):
+            d[k] = tuple(d[k])
+        d["scenario_values"] = tuple(tuple(p) for p in d.get("scenario_values", ()))
+        return cls(**d)
+
     def runs(self) -> list[RunSpec]:
         """Every combination of the grid, each with its own seed."""
         out = []
