@@ -185,8 +185,9 @@ def full_rhs(t: float, state, params: TwoLinkParams) -> np.ndarray:
 def step(state, t: float, dt: float, params: TwoLinkParams, max_substep: float = 1e-3) -> np.ndarray:
     """Advance the simulator state by dt with classical RK4 substeps of at most max_substep.
 
-    For a fixed-rate simulator node; state has shape (..., 7). The substep default resolves the
-    ~21 rad/s buckled oscillations (and the faster interlink mode) with a local error ≪ 1e-9.
+    For a fixed-rate simulator node; state has shape (..., 7), t is the time at the start of the
+    step (the forcing phase). With the default substep the error on the turning gait (E ≈ 300,
+    ~21 rad/s oscillation) is about 1e-9 of the state's magnitude per time unit.
     """
     s = _xi(state, "state", 7)
     dt = _finite("dt", dt)
