@@ -24,6 +24,11 @@ gives N v' = g + f, which does not depend on (x1, y1, θ1) (verified, not assume
 (u' = u/l, A' = A/(m l²), α² = K/(m l²), c' = c_u/m = c_ω/(m l²) = c_δ/(m l²), E' = E/(m l²)) is then
 applied and checked to eliminate m and l.
 
+What the derivation shows about the print: g1-g3 agree term by term with eqs. 3.6-3.8; A.1's M44
+lacks a factor l; A.3 (N22) lacks the γ r² term that A.4-A.5 carry, and r = 1; the energy of
+A.9-A.12 uses half the lever arms of A.1 (ε/2 instead of ε); the inertias inside A.3-A.5 are not
+§3.2's formula as printed (see INERTIA_READINGS; the seed's numbers follow A.3-A.5).
+
 Run ``python -m fish_sim.physics.two_link.derivation`` to rewrite ``_generated.py``.
 """
 
@@ -95,6 +100,12 @@ INERTIA_READINGS = {
 }
 
 
+def _check(ok: bool, message: str) -> None:
+    """A derivation invariant (kept under python -O, unlike assert)."""
+    if not ok:
+        raise RuntimeError(f"derivation check failed: {message}")
+
+
 def _eliminate_heading(expr: sp.Expr, th1: sp.Symbol) -> sp.Expr:
     """Expand the trigonometry of θ1 and δ and reduce modulo sin²θ1 + cos²θ1 = 1.
 
@@ -155,7 +166,7 @@ def derive() -> ReducedEquations:
             [0, 1, 1],
         ]
     )
-    assert sp.simplify(Wc * S) == sp.zeros(1, 3)
+    _check(sp.simplify(Wc * S) == sp.zeros(1, 3), "S does not span the constraint's null space")
     Sdot = sum((sp.diff(S, q[j]) * (S * v)[j] for j in range(4)), sp.zeros(4, 3))
     subs_vel = dict(zip(qd, S * v))
     subs_acc = dict(zip(qdd, S * vd + Sdot * v))
@@ -165,7 +176,7 @@ def derive() -> ReducedEquations:
     red = sp.Matrix([_eliminate_heading(r, th1) for r in red])
     # Symmetry reduction: the equations must not depend on the group variables (x1, y1, θ1).
     for r in red:
-        assert not (r.free_symbols & {x1, y1, th1}), "reduced equations depend on the group"
+        _check(not (r.free_symbols & {x1, y1, th1}), "reduced equations depend on the group")
     N_dim = red.jacobian(vd)
     rest = sp.expand(red - N_dim * vd)  # N v' + rest = 0  =>  g + f = -rest
     E_dim = sp.expand(T.subs(subs_vel).subs(th2, th1 + delta) + K * delta**2 / 2)
@@ -195,11 +206,11 @@ def derive() -> ReducedEquations:
     gf = (-row_scale * rest.subs(phys)).applyfunc(sp.expand)
     energy = sp.expand(E_dim.subs(phys) / (m * l**2))
     for e in list(N) + list(gf) + [energy]:
-        assert not (e.free_symbols & {m, l}), "rescaling left m or l behind"
+        _check(not (e.free_symbols & {m, l}), "rescaling left m or l behind")
     N = N.applyfunc(lambda e: sp.collect(sp.expand(e), [sp.cos(delta), sp.sin(delta)]))
     f = gf.applyfunc(lambda e: e.coeff(sp.sin(Omega * t)) * sp.sin(Omega * t))
     g = (gf - f).applyfunc(sp.expand)
-    assert not (g.free_symbols & {A, t})
+    _check(not (g.free_symbols & {A, t}), "forcing left in g")
     vdot = N.LUsolve(g + f)
     rhs = sp.Matrix([vdot[0], vdot[1], vdot[2], w2])
     return ReducedEquations(N=N, g=g, f=f, energy=energy, rhs=rhs)
