@@ -2,21 +2,23 @@
 
 Each body is a closed polygon of source panels of strength sigma_i; a lifting body also carries one
 vortex strength gamma, uniform over all its panels (bound circulation Gamma_b = gamma * perimeter; see
-:class:`~geometry.Outline` for the tapered density used at cusped edges).  The
-Neumann condition (u - v_body) . n = 0 holds at every panel midpoint.  Each lifting body sheds from its
-trailing edge: during a step the shed vorticity is a straight vortex panel leaving the trailing edge
-along the local relative flow, of length |w_TE| dt, with circulation -(Gamma_b(t+dt) - Gamma_b(t))
-(Kelvin's theorem).  The Kutta condition is equal pressure on the two trailing-edge panels, from the
+:class:`~geometry.Outline` for the tapered density used at cusped edges).  The Neumann condition
+(u - v_body) . n = 0 holds at every panel midpoint.  Each sharp edge of a lifting body sheds: during a
+step the shed vorticity is a straight vortex panel leaving the edge along the local relative flow, of
+length |w| dt, with circulation Gamma_s; the body's bound circulation changes by -sum(Gamma_s)
+(Kelvin's theorem).  The Kutta condition is equal pressure on the two panels at the edge, from the
 unsteady Bernoulli equation written at body-fixed points,
 
     p / rho = C - d(phi)/dt|_body - |w|^2 / 2 + |v_b|^2 / 2 - v_b . U_inf,                      (1)
 
 with phi the path integral of the tangential disturbance velocity along the surface and its time
-derivative a backward difference over the step; it is quadratic in gamma and solved by Newton's
-method.  At the start of the next step the shed panel becomes a regularised vortex blob at its centre.
-Blobs move with the local velocity (forward Euler); the oldest far-wake blobs are merged in pairs (same
-sign preferred) at their circulation-weighted centre, which conserves total circulation and, for pairs
-of one sign, the first moment, so the number of blobs stays at most ``max_vortices`` per lifting body.
+derivative a backward difference over the step; it is quadratic in Gamma_s and solved by Newton's
+method started from the equal-speed (steady) Kutta condition.  At the start of the next step the shed
+panel becomes a regularised (Krasny) vortex blob at its centre.  Blobs move with the local velocity
+(forward Euler; near a body in its frame, with sub-steps on approach); the oldest far-wake blobs are
+merged in pairs (same sign preferred) at their circulation-weighted centre, which conserves total
+circulation and, for pairs of one sign, the first moment, so the number of blobs stays at most
+``max_vortices`` per shedding edge.
 """
 
 from __future__ import annotations
@@ -101,7 +103,7 @@ class FlowParams:
     blob_radius: float = 0.02
     max_vortices: int = 200
     merge_distance: float = 2.0  # blobs closer than this (m) to a body are never merged
-    max_substeps: int = 16
+    max_substeps: int = 16  # sub-steps of a blob approaching a body surface
     reflect_depth: float = 0.05  # blobs found this far (m) inside a body are a blow-up, shallower ones reflected
     kutta_tol: float = 1e-10
     kutta_iterations: int = 20
@@ -110,8 +112,10 @@ class FlowParams:
         self.density = positive("density", self.density)
         self.free_stream = tuple(finite("free_stream", self.free_stream).reshape(2))
         self.blob_radius = positive("blob_radius", self.blob_radius)
-        if int(self.max_vortices) < 2:
-            raise ValueError(f"max_vortices must be >= 2, got {self.max_vortices}")
+        if isinstance(self.max_vortices, bool) or int(self.max_vortices) != self.max_vortices or self.max_vortices < 2:
+            raise ValueError(f"max_vortices must be an integer >= 2, got {self.max_vortices!r}")
+        if int(self.max_substeps) != self.max_substeps or self.max_substeps < 1:
+            raise ValueError(f"max_substeps must be an integer >= 1, got {self.max_substeps!r}")
         self.merge_distance = nonnegative("merge_distance", self.merge_distance)
         self.reflect_depth = nonnegative("reflect_depth", self.reflect_depth)
 
