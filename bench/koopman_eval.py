@@ -21,7 +21,6 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 import matplotlib
@@ -35,13 +34,13 @@ ROOT = Path(__file__).resolve().parents[1]
 try:
     from fish_sensing import dmd
     from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import DatasetConfig, Sampler, generate
+    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, generate
 except ImportError:  # no colcon overlay sourced: use the source tree
     for pkg in ("fish_sensing", "fish_sim"):
         sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
     from fish_sensing import dmd
     from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import DatasetConfig, Sampler, generate
+    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, generate
 
 SEED_MSE = {"time_cnn": 0.0393, "direct_mode": 0.0340, "mode_kernel": 0.0325, "spectral_image": 0.0343}
 LABELS = {
@@ -191,9 +190,7 @@ def time_estimate(estimator, windows, repeats: int = 200) -> float:
 def main(argv=None) -> dict:
     parser = argparse.ArgumentParser(description="evaluate the shipped obstacle estimators (chapter 5)")
     parser.add_argument("--models", default=str(oe.shipped_folder()))
-    parser.add_argument("--cache", default=str(ROOT / DatasetConfig.cache_dir))
-    parser.add_argument("--scenario", default="obstacle")
-    parser.add_argument("--duration", type=float, default=DatasetConfig.duration)
+    add_config_arguments(parser)
     parser.add_argument("--figures", default=str(ROOT / "out" / "figures" / "koopman"))
     parser.add_argument("--curves", default=str(ROOT / "out" / "koopman" / "training_curves.json"))
     parser.add_argument("--processes", type=int, default=2)
@@ -204,7 +201,7 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
     torch.set_num_threads(1)
 
-    config = replace(DatasetConfig(), scenario=args.scenario, cache_dir=args.cache, duration=args.duration)
+    config = config_from_arguments(args)
     t0 = time.monotonic()
     data = generate(config, processes=args.processes)
     t_data = time.monotonic() - t0

@@ -335,18 +335,39 @@ class Sampler:
         return data[self.t0 : self.tf].T
 
 
+def add_config_arguments(parser: argparse.ArgumentParser) -> None:
+    """Command-line options that change the DatasetConfig (defaults: the dissertation's)."""
+    d = DatasetConfig()
+    parser.add_argument("--scenario", default=d.scenario)
+    parser.add_argument("--cache", default=d.cache_dir, help="dataset cache folder")
+    parser.add_argument("--duration", type=float, default=d.duration, help="simulated seconds per run")
+    parser.add_argument("--grid", type=int, default=d.grid, help="training positions: grid x grid")
+    parser.add_argument("--n-val", type=int, default=d.n_val, help="validation positions")
+    parser.add_argument("--n-test", type=int, default=d.n_test, help="test positions")
+
+
+def config_from_arguments(args) -> DatasetConfig:
+    return replace(
+        DatasetConfig(),
+        scenario=args.scenario,
+        cache_dir=args.cache,
+        duration=args.duration,
+        grid=args.grid,
+        n_val=args.n_val,
+        n_test=args.n_test,
+    )
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--small", action="store_true", help="the small test configuration")
     parser.add_argument("--processes", type=int, default=2)
-    parser.add_argument("--cache", default=DatasetConfig.cache_dir)
-    parser.add_argument("--duration", type=float, default=None, help="simulated seconds per run")
     parser.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
+    add_config_arguments(parser)
     args = parser.parse_args(argv)
-    config = small_config() if args.small else DatasetConfig()
-    config = replace(config, cache_dir=args.cache)
-    if args.duration is not None:
-        config = replace(config, duration=args.duration)
+    config = config_from_arguments(args)
+    if args.small:
+        config = small_config(scenario=config.scenario, cache_dir=config.cache_dir)
     data = generate(config, processes=args.processes, retry_failed=args.retry_failed)
     print(json.dumps({s: len(data.split(s)) for s in SPLITS} | {"failed": data.failed, "cache": config.cache_dir}))
 

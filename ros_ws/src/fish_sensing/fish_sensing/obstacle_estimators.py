@@ -25,7 +25,7 @@ import json
 import shlex
 import sys
 import time
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,7 +33,15 @@ import torch
 from torch import nn
 
 from fish_sensing import dmd
-from fish_sensing.obstacle_dataset import DatasetConfig, ObstacleDataset, Run, Sampler, Windows, generate
+from fish_sensing.obstacle_dataset import (
+    ObstacleDataset,
+    Run,
+    Sampler,
+    Windows,
+    add_config_arguments,
+    config_from_arguments,
+    generate,
+)
 
 KINDS = ("time_cnn", "direct_mode", "mode_kernel", "spectral_image")
 HEAD_UNITS = (200, 100, 100, 50, 50)
@@ -484,9 +492,7 @@ def main(argv=None) -> None:
     parser.add_argument("--min-epochs", type=int, default=TrainConfig.min_epochs)
     parser.add_argument("--seed", type=int, default=TrainConfig.seed)
     parser.add_argument("--out", default=str(shipped_folder()), help="folder for obstacle_<kind>.pt and the manifest")
-    parser.add_argument("--cache", default=DatasetConfig.cache_dir, help="dataset cache folder")
-    parser.add_argument("--duration", type=float, default=DatasetConfig.duration)
-    parser.add_argument("--scenario", default=DatasetConfig.scenario)
+    add_config_arguments(parser)
     parser.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
     parser.add_argument("--curves", default="out/koopman/training_curves.json")
     parser.add_argument("--no-score", action="store_true", help="train on T and V only; score on E later")
@@ -498,7 +504,7 @@ def main(argv=None) -> None:
     if bad:
         parser.error(f"unknown kinds {bad}; choose from {KINDS}")
     config = TrainConfig(runs=args.runs, max_epochs=args.max_epochs, min_epochs=args.min_epochs, seed=args.seed)
-    dconfig = replace(DatasetConfig(), scenario=args.scenario, cache_dir=args.cache, duration=args.duration)
+    dconfig = config_from_arguments(args)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     manifest_path = out / "obstacle_manifest.json"
