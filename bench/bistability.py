@@ -130,17 +130,7 @@ def path_over(orb: analysis.PeriodicOrbit, periods: int, n: int = 100) -> model.
 
 
 def _continue_in_A(orb: analysis.PeriodicOrbit, amplitudes, bar) -> dict:
-    """Follow a cycle along the given amplitudes; stops (and returns what it has) at a fold."""
-    out = {}
-    for A in amplitudes:
-        try:
-            orb = analysis.periodic_orbit(orb.xi, orb.params.replace(A=float(A)))
-        except RuntimeError:
-            break
-        finally:
-            bar.update(1)
-        out[float(A)] = orb
-    return out
+    return analysis.continue_orbit(orb, "A", amplitudes, progress=bar.update)
 
 
 def limit_cycles(p: model.TwoLinkParams, bar) -> tuple[dict, dict, float]:

@@ -9,6 +9,13 @@ from fish_sim.physics.two_link import analysis, model
 from fish_sim.physics.two_link.model import EPS_MAX_BUCKLED, TwoLinkParams
 
 
+@pytest.fixture(scope="module")
+def turning_A1():
+    """The turning cycle at A = 1, Ω = 21, ε = 0.15, c = 0.001 (Fig. 3.6), found from E = 300."""
+    p = TwoLinkParams(eps=0.15, c=0.001, A=1.0, Omega=21.0)
+    return analysis.periodic_orbit(analysis.turning_cycle_guess(300.0, p), p, transient=20.0)
+
+
 def test_straight_fixed_points_are_equilibria_at_energy_E():
     p = TwoLinkParams(eps=0.15)
     for E in (10.0, 300.0):
@@ -92,9 +99,9 @@ def test_reduced_jacobian_agrees_with_the_full_jacobian_on_the_energy_manifold()
     np.testing.assert_allclose(analysis.reduced_jacobian(xi[1:], E, p), expected, rtol=1e-5, atol=1e-5)
 
 
-def test_turning_limit_cycle_is_a_stable_fixed_point_of_the_poincare_map():
-    p = TwoLinkParams(eps=0.15, c=0.001, A=1.0, Omega=21.0)
-    orb = analysis.periodic_orbit(analysis.turning_cycle_guess(300.0, p), p, transient=20.0)
+def test_turning_limit_cycle_is_a_stable_fixed_point_of_the_poincare_map(turning_A1):
+    orb = turning_A1
+    p = orb.params
     np.testing.assert_allclose(analysis.poincare_map(orb.xi, p), orb.xi, atol=1e-7)
     assert orb.turning and orb.stable
     # Liouville: det J_p = exp(∮ div F dt), div F by central differences along the cycle.
@@ -131,10 +138,10 @@ def test_straight_limit_cycle_has_zero_mean_turning_and_u_at_twice_the_frequency
     assert np.trapezoid(model.power(t, one, p), t) == pytest.approx(0.0, abs=1e-6)
 
 
-def test_turning_cycle_loses_stability_through_a_real_multiplier_near_omega_18_7():
+def test_turning_cycle_loses_stability_through_a_real_multiplier_near_omega_18_7(turning_A1):
     """Fig. 3.7: continuing the A = 1 turning cycle down in Ω, |η1| → 1 (real) before Ω = 18.5."""
-    p = TwoLinkParams(eps=0.15, c=0.001, A=1.0, Omega=21.0)
-    orb = analysis.periodic_orbit(analysis.turning_cycle_guess(300.0, p), p, transient=20.0)
+    orb = turning_A1
+    p = orb.params
     eta1 = [abs(orb.multipliers[0])]
     for om in (20.0, 19.0, 18.75):
         orb = analysis.periodic_orbit(orb.xi, p.replace(Omega=om))
@@ -144,3 +151,13 @@ def test_turning_cycle_loses_stability_through_a_real_multiplier_near_omega_18_7
     assert abs(orb.multipliers[0].imag) < 1e-9
     with pytest.raises(RuntimeError):
         analysis.periodic_orbit(orb.xi, p.replace(Omega=18.5), max_iter=8)
+
+
+def test_continuation_in_amplitude_raises_the_turning_cycle_energy(turning_A1):
+    """Fig. 3.6: the turning cycles grow in energy with the forcing amplitude."""
+    orb = turning_A1
+    got = analysis.continue_orbit(orb, "A", (1.2, 1.4))
+    assert sorted(got) == [1.2, 1.4]
+    energies = [float(model.energy(o.xi, o.params)) for o in (orb, got[1.2], got[1.4])]
+    assert energies[0] < energies[1] < energies[2]
+    assert all(o.turning and o.stable for o in got.values())

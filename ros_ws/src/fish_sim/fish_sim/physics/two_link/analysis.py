@@ -292,6 +292,24 @@ def turning_cycle_guess(E: float, params: TwoLinkParams) -> np.ndarray:
     raise ValueError(f"no stable buckled fixed point at E={E} for eps={params.eps}")
 
 
+def continue_orbit(orbit: PeriodicOrbit, field: str, values, progress=None) -> dict[float, PeriodicOrbit]:
+    """Natural-parameter continuation of a cycle: solve at each value of a parameter field (e.g.
+    "A" or "Omega") in turn, each from the previous cycle. Stops at the first value where Newton
+    fails (a fold or a jump of branch) and returns the cycles found so far, keyed by value.
+    """
+    out = {}
+    for v in values:
+        try:
+            orbit = periodic_orbit(orbit.xi, orbit.params.replace(**{field: float(v)}))
+        except RuntimeError:
+            break
+        finally:
+            if progress is not None:
+                progress(1)
+        out[float(v)] = orbit
+    return out
+
+
 @dataclass(frozen=True)
 class OmegaSweep:
     """Turning-cycle continuation in Ω (Fig. 3.7): frequencies, multipliers (sorted by modulus),
