@@ -1,0 +1,363 @@
+"""Surface and field DMD modes of chapter 6: selection (§6.4.1), phase normalization (§6.4.2), features.
+
+Surface data S (§6.3.1): the lateral-line pressures as pressure coefficients (p - p_inf) / (rho U^2),
+one row per sensor, decomposed by exact DMD (eq. 6.18). Field data F: non-dimensional pressure
+p / (rho U^2) and velocity (u, v) / U at the grid points outside the bodies, stacked
+[p; u; v] (3 P rows), decomposed by truncated DMD (eqs. 6.10-6.14). Both use ``fish_sensing.dmd``.
+
+Two departures from the dissertation, both because the surface here is 10 lateral-line sensors rather
+than every mesh vertex on the cylinder (and both reduce to the chapter's method with their defaults
+``delays=1``, ``persistence=False``):
+
+- delay embedding of the surface (``delay_embed``): each column of S stacks the last d samples, so that
+  exact DMD has 10 d modes to resolve the wake's frequencies (with d = 1, a 10 x 10 operator fits the
+  broadband panel-method pressures with strongly damped modes and misses the shedding frequency);
+- mode "magnitude" for the selection (eqs. 6.23-6.30) is |alpha| times the mean of |lambda|^q over
+  the window (``mode_magnitude``), so that a fast-decaying fitting mode with a large initial amplitude
+  does not outrank the steady shedding modes (the chapter notes such artefacts as rare; here they are not).
+
+Mode selection picks a labelled modes from each decomposition:
+
+- ``HarmonicRule`` (free oscillation, eqs. 6.23-6.25): the zero-phase mode, the dominant mode of
+  phase above ``zero_tol``, the dominant mode of phase above ``ratio`` times the second's;
+- ``BandRule`` (forced oscillation, eqs. 6.27-6.30): the zero-phase mode, then the dominant mode in
+  each phase band. ``forced_rule`` builds the bands: the forcing frequency and its harmonic from
+  w dt, and the unforced band recomputed from the data (``recompute_band``), as §6.4.1.2 does.
+
+Phase normalization (eqs. 6.31-6.32) rotates each mode so that a reference element is real and
+positive and counter-rotates its amplitude. The dissertation's reference is the first element; here
+it is an index per mode (``reference``), by default the element of largest mean magnitude over the
+training windows, because the first grid point or sensor can lie where a mode is nearly zero and its
+phase is noise. The real feature vectors are eqs. 6.34-6.38.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fish_sensing import dmd
+
+ZERO_TOL = 1e-3  # [rad] a phase below this is "zero" (eq. 6.24)
+
+
+@dataclass(frozen=True)
+class ModeSet:
+    """a labelled modes: modes (n, a) complex, eigenvalues (a,), amplitudes (a,), index (a,) into the
+    decomposition, filled (a,) True where the rule's band was empty and the nearest phase was taken."""
+
+    modes: np.ndarray
+    eigenvalues: np.ndarray
+    amplitudes: np.ndarray
+    index: np.ndarray
+    filled: np.ndarray
+
+    @property
+    def a(self) -> int:
+        return self.modes.shape[1]
+
+
+@dataclass(frozen=True)
+class HarmonicRule:
+    """Eqs. 6.23-6.25: mean mode, first harmonic (phase > zero_tol), second (phase > ratio x first)."""
+
+    zero_tol: float = ZERO_TOL
+    ratio: float = 1.1
+
+    @property
+    def a(self) -> int:
+        return 3
+
+
+@dataclass(frozen=True)
+class BandRule:
+    """Eqs. 6.27-6.30: the zero-phase mode, then one mode per phase band (lo, hi) [rad]."""
+
+    bands: tuple[tuple[float, float], ...]
+    zero_tol: float = ZERO_TOL
+
+    def __post_init__(self):
+        for lo, hi in self.bands:
+            if not 0.0 <= lo < hi <= np.pi:
+                raise ValueError(f"phase bands must satisfy 0 <= lo < hi <= pi, got {(lo, hi)}")
+
+    @property
+    def a(self) -> int:
+        return 1 + len(self.bands)
+
+
+# --- data matrices -------------------------------------------------------------------------------
+
+
+def surface_matrix(surface: np.ndarray, ambient: float, rho: float, U: float) -> np.ndarray:
+    """S (ks, M): lateral-line pressure coefficients (p - p_inf) / (rho U^2) from samples (M, ks) [Pa]."""
+    surface = np.asarray(surface, float)
+    if surface.ndim != 2:
+        raise ValueError(f"surface samples must be (snapshots, sensors), got shape {surface.shape}")
+    if not (rho > 0 and U > 0):
+        raise ValueError(f"rho and U must be positive, got {rho}, {U}")
+    return ((surface - ambient) / (rho * U * U)).T
+
+
+def field_mask(runs) -> np.ndarray:
+    """(P,) bool: grid points with finite field values in every snapshot of every run (outside bodies)."""
+    mask = None
+    for r in runs:
+        ok = np.isfinite(r.pressure).all(axis=0) & np.isfinite(r.velocity).all(axis=(0, 2))
+        mask = ok if mask is None else mask & ok
+    if mask is None or not mask.any():
+        raise ValueError("no grid point is outside the bodies in every snapshot")
+    return mask
+
+
+def field_matrix(pressure: np.ndarray, velocity: np.ndarray, mask: np.ndarray, rho: float, U: float) -> np.ndarray:
+    """F (3 P', M): [p / (rho U^2); u / U; v / U] at the masked points, from (M, P) and (M, P, 2)."""
+    p = np.asarray(pressure)[:, mask] / (rho * U * U)
+    v = np.asarray(velocity)[:, mask] / U
+    return np.concatenate([p, v[..., 0], v[..., 1]], axis=1).T
+
+
+def split_field(f: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """The pressure rows (P', ...) and the velocity rows (2 P', ...) of a field vector or matrix."""
+    if f.shape[0] != 3 * n_points:
+        raise ValueError(f"field rows {f.shape[0]} != 3 x {n_points} points")
+    return f[:n_points], f[n_points:]
+
+
+# --- decomposition and selection ------------------------------------------------------------------
+
+
+def surface_dmd(window: np.ndarray) -> dmd.DMDResult:
+    """Exact DMD of a surface window S (ks, m+1) (eqs. 6.18-6.22); amplitudes at its first snapshot."""
+    return dmd.exact_dmd(window)
+
+
+def field_dmd(window: np.ndarray, rank: int) -> dmd.DMDResult:
+    """Truncated DMD of a field window F (kf, m+1) at rank r (eqs. 6.10-6.17), unsorted."""
+    rank = min(rank, window.shape[1] - 1, window.shape[0])
+    return dmd.truncated_dmd(window, rank, sort=False)
+
+
+def delay_embed(samples: np.ndarray, delays: int) -> np.ndarray:
+    """Delay-embedded surface matrix (ks d, M - d + 1): column j stacks samples j + d - 1, ..., j (newest first).
+
+    Column j belongs to the time of sample j + d - 1, so the embedding is causal (a node can build it
+    from the samples received so far).
+    """
+    samples = np.asarray(samples, float)
+    if delays < 1 or samples.shape[1] < delays:
+        raise ValueError(f"delays must be in [1, {samples.shape[1]}] for a window of {samples.shape[1]}, got {delays}")
+    n = samples.shape[1] - delays + 1
+    return np.vstack([samples[:, delays - 1 - k : delays - 1 - k + n] for k in range(delays)])
+
+
+def mode_magnitude(result: dmd.DMDResult, window: int | None = None) -> np.ndarray:
+    """|alpha| (eqs. 6.23-6.30), or with a window m, |alpha| mean_{q < m} |lambda|^q (persistence-weighted)."""
+    mag = np.abs(result.amplitudes)
+    if window is None:
+        return mag
+    lam = np.minimum(np.abs(result.eigenvalues), 1.5)  # growing fitting modes are capped, not rewarded
+    q = np.arange(window)[None, :]
+    return mag * (lam[:, None] ** q).mean(axis=1)
+
+
+def _take(result: dmd.DMDResult, chosen, filled) -> ModeSet:
+    idx = np.asarray(chosen, int)
+    return ModeSet(result.modes[:, idx], result.eigenvalues[idx], result.amplitudes[idx], idx, np.asarray(filled))
+
+
+def _zero_mode(angle, mag, zero_tol):
+    zero = np.flatnonzero(np.abs(angle) <= zero_tol)
+    if zero.size:
+        return int(zero[np.argmax(mag[zero])]), False
+    # no exactly real eigenvalue (rank-deficient window): the one of largest |alpha| (eq. 6.23)
+    return int(np.argmax(mag)), True
+
+
+def select(result: dmd.DMDResult, rule, window: int | None = None) -> ModeSet:
+    """The labelled modes of a decomposition under a HarmonicRule or a BandRule (§6.4.1).
+
+    window: None ranks modes by |alpha| as the chapter does; m ranks them by ``mode_magnitude``.
+    """
+    angle = np.angle(result.eigenvalues)
+    mag = mode_magnitude(result, window)
+    i1, f1 = _zero_mode(angle, mag, rule.zero_tol)
+    chosen, filled = [i1], [f1]
+    if isinstance(rule, HarmonicRule):
+        ok = angle > rule.zero_tol  # positive conjugate only (eq. 6.24)
+        ok[i1] = False
+        if not ok.any():
+            raise ValueError("no DMD mode with positive phase: the window has no oscillation")
+        i2 = int(np.flatnonzero(ok)[np.argmax(mag[ok])])
+        ok2 = angle > rule.ratio * angle[i2]  # eq. 6.25
+        ok2[[i1, i2]] = False
+        if ok2.any():
+            chosen += [i2, int(np.flatnonzero(ok2)[np.argmax(mag[ok2])])]
+            filled += [False, False]
+        else:
+            rest = np.flatnonzero(angle > rule.zero_tol)
+            rest = rest[~np.isin(rest, [i1, i2])]
+            if not rest.size:
+                raise ValueError("fewer than three distinct DMD modes to label")
+            chosen += [i2, int(rest[np.argmax(angle[rest])])]
+            filled += [False, True]
+        return _take(result, chosen, filled)
+    if isinstance(rule, BandRule):
+        picks, empty = [None] * len(rule.bands), []
+        for k, (lo, hi) in enumerate(rule.bands):
+            inside = (angle > lo) & (angle < hi)
+            inside[[c for c in chosen + picks if c is not None]] = False
+            if inside.any():
+                picks[k] = int(np.flatnonzero(inside)[np.argmax(mag[inside])])
+        # An empty band takes the remaining mode of positive phase nearest to it, after every band
+        # with a mode of its own is served.
+        for k, (lo, hi) in enumerate(rule.bands):
+            if picks[k] is not None:
+                continue
+            dist = np.maximum(lo - angle, angle - hi)
+            dist[angle <= rule.zero_tol] = np.inf
+            dist[[c for c in chosen + picks if c is not None]] = np.inf
+            if not np.isfinite(dist).any():
+                raise ValueError(f"no DMD mode left for phase band ({lo:.3g}, {hi:.3g})")
+            picks[k] = int(np.argmin(dist))
+            empty.append(k)
+        return _take(result, chosen + picks, [f1] + [k in empty for k in range(len(rule.bands))])
+    raise TypeError(f"rule must be a HarmonicRule or a BandRule, got {type(rule).__name__}")
+
+
+def dominant_phase(
+    result: dmd.DMDResult,
+    exclude: tuple[tuple[float, float], ...] = (),
+    zero_tol: float = ZERO_TOL,
+    window: int | None = None,
+):
+    """Phase [rad] of the dominant mode (``mode_magnitude``) of positive phase outside the ``exclude`` bands."""
+    angle = np.angle(result.eigenvalues)
+    ok = angle > zero_tol
+    for lo, hi in exclude:
+        ok &= ~((angle > lo) & (angle < hi))
+    if not ok.any():
+        return None
+    i = np.flatnonzero(ok)
+    return float(angle[i[np.argmax(mode_magnitude(result, window)[i])]])
+
+
+def recompute_band(phases, margin: float = 0.02, quantiles=(0.05, 0.95)) -> tuple[float, float]:
+    """The search range of an unforced mode: the range of its identified phases plus a margin (§6.4.1.2).
+
+    Quantiles drop the few windows where another mode wins; the dissertation took the range
+    0.35..0.41 identified over A and added 0.02.
+    """
+    phases = np.asarray([p for p in phases if p is not None], float)
+    if not phases.size:
+        raise ValueError("no phases to build a band from")
+    lo, hi = np.quantile(phases, quantiles)
+    return (max(float(lo) - margin, ZERO_TOL), min(float(hi) + margin, np.pi))
+
+
+def forcing_bands(omega: float, dt: float, half_width: float = 0.04) -> tuple[tuple[float, float], ...]:
+    """Bands of the forcing mode and its second harmonic (eqs. 6.28, 6.30): w dt +- hw, 2 w dt +- 2 hw."""
+    w = omega * dt
+    if not 0 < 2 * w < np.pi:
+        raise ValueError(f"omega dt = {w:.3g} rad: the second harmonic must lie below the Nyquist phase pi")
+    return ((w - half_width, w + half_width), (2 * w - 2 * half_width, min(2 * w + 2 * half_width, np.pi)))
+
+
+def forced_rule(omega: float, dt: float, unforced_band: tuple[float, float], half_width: float = 0.04) -> BandRule:
+    """BandRule of eqs. 6.27-6.30 in their order: forcing (mode 2), unforced (mode 3), harmonic (mode 4)."""
+    fb, hb = forcing_bands(omega, dt, half_width)
+    return BandRule((fb, tuple(unforced_band), hb))
+
+
+# --- phase normalization and features --------------------------------------------------------------
+
+
+def reference_elements(mode_sets) -> np.ndarray:
+    """(a,) per-mode reference index: the element of largest mean |mode| over the given windows."""
+    stack = np.stack([np.abs(m.modes) for m in mode_sets])  # (W, n, a)
+    return np.argmax(stack.mean(axis=0), axis=0)
+
+
+def normalize_phase(ms: ModeSet, reference) -> ModeSet:
+    """Eqs. 6.31-6.32: psi_hat = (conj(psi_ref) / |psi_ref|) psi, alpha_hat = (psi_ref / |psi_ref|) alpha."""
+    ref = np.broadcast_to(np.asarray(reference, int), (ms.a,))
+    r = ms.modes[ref, np.arange(ms.a)]
+    mag = np.abs(r)
+    rot = np.where(mag > 0, r / np.where(mag > 0, mag, 1.0), 1.0)
+    return ModeSet(ms.modes * rot.conj()[None, :], ms.eigenvalues, ms.amplitudes * rot, ms.index, ms.filled)
+
+
+def feature_vector(ms: ModeSet) -> np.ndarray:
+    """x (or y) of eqs. 6.34-6.35, concatenated as eq. 6.37: length (2a - 1)(n + 1).
+
+    Mode 1 (zero phase): [Re(phi_1), Re(alpha_1)]; modes i > 1: [Re(phi_i), Im(phi_i), Re(alpha_i), Im(alpha_i)].
+    """
+    parts = [ms.modes[:, 0].real, [ms.amplitudes[0].real]]
+    for i in range(1, ms.a):
+        parts += [ms.modes[:, i].real, ms.modes[:, i].imag, [ms.amplitudes[i].real], [ms.amplitudes[i].imag]]
+    return np.concatenate(parts).astype(float)
+
+
+def feature_length(n: int, a: int) -> int:
+    return (2 * a - 1) * (n + 1)
+
+
+def unpack_features(vec: np.ndarray, n: int, a: int) -> tuple[np.ndarray, np.ndarray]:
+    """Inverse of feature_vector: modes (n, a) and amplitudes (a,), complex."""
+    vec = np.asarray(vec, float)
+    if vec.shape != (feature_length(n, a),):
+        raise ValueError(f"feature vector of length {vec.size} does not fit n = {n}, a = {a}")
+    modes = np.zeros((n, a), complex)
+    amps = np.zeros(a, complex)
+    modes[:, 0] = vec[:n]
+    amps[0] = vec[n]
+    o = n + 1
+    for i in range(1, a):
+        modes[:, i] = vec[o : o + n] + 1j * vec[o + n : o + 2 * n]
+        amps[i] = vec[o + 2 * n] + 1j * vec[o + 2 * n + 1]
+        o += 2 * n + 2
+    return modes, amps
+
+
+def project(modes: np.ndarray, eigenvalues: np.ndarray, amplitudes: np.ndarray, q, unit: bool = False) -> np.ndarray:
+    """F~_{b+q} of eq. 6.42, (n, len(q)): mode 1 (real) plus 2 Re of the others.
+
+    The selection keeps one mode of each conjugate pair, so each oscillating term is counted with
+    its conjugate (the real field the pair reconstructs); the zero-phase mode enters once.
+    unit: put the eigenvalues on the unit circle (the steady state of §6.4.3, |lambda| ~ 1), used when
+    they come from the surface (eq. 6.36), whose short windows under-estimate |lambda|.
+    """
+    q = np.atleast_1d(np.asarray(q, float))
+    eigenvalues = np.asarray(eigenvalues, complex)
+    if unit:
+        eigenvalues = np.exp(1j * np.angle(eigenvalues))
+    terms = modes[:, :, None] * (amplitudes[:, None] * eigenvalues[:, None] ** q[None, :])[None, :, :]
+    return terms[:, 0].real + 2.0 * terms[:, 1:].sum(axis=1).real
+
+
+@dataclass(frozen=True)
+class WindowModes:
+    """The labelled, phase-normalized surface and field modes of one window (b, m)."""
+
+    surface: ModeSet
+    field: ModeSet | None
+
+
+def window_modes(
+    s_window, rule, f_window=None, rank: int = 20, s_ref=None, f_ref=None, delays: int = 1, persistence: bool = False
+) -> WindowModes:
+    """Select (and, given references, normalize) the modes of a surface window and optionally a field window.
+
+    s_window: raw surface samples (ks, m + d) (the last m + 1 columns after embedding line up with the
+    field window (kf, m + 1)); persistence: rank by ``mode_magnitude`` over the m of the window.
+    """
+    emb = delay_embed(s_window, delays)
+    m = emb.shape[1] - 1 if persistence else None
+    s = select(surface_dmd(emb), rule, m)
+    f = select(field_dmd(f_window, rank), rule, m) if f_window is not None else None
+    if s_ref is not None:
+        s = normalize_phase(s, s_ref)
+    if f is not None and f_ref is not None:
+        f = normalize_phase(f, f_ref)
+    return WindowModes(s, f)

@@ -1,0 +1,120 @@
+"""Mode selection, phase normalization, features and projection of chapter 6 on synthetic modal data.
+
+The data are built from known modes (a mean, a fundamental, its harmonic, a fast-decaying fitting
+mode), so the right answer is known exactly.
+"""
+
+import numpy as np
+import pytest
+
+from fish_sensing import flow_modes
+
+
+def synthetic(n=30, m=120, w=0.4, w3=0.8, decay=None, seed=0):
+    """Real snapshots (n, m) = psi1 + 2 Re(psi2 e^{i w q}) + 2 Re(psi3 e^{i w3 q}) [+ a decaying mode]."""
+    rng = np.random.default_rng(seed)
+    q = np.arange(m)
+    psi1 = rng.normal(size=n) + 3.0
+    psi2 = rng.normal(size=n) + 1j * rng.normal(size=n)
+    psi3 = 0.4 * (rng.normal(size=n) + 1j * rng.normal(size=n))
+    data = (
+        psi1[:, None] + 2 * (psi2[:, None] * np.exp(1j * w * q)).real + 2 * (psi3[:, None] * np.exp(1j * w3 * q)).real
+    )
+    if decay is not None:
+        psi4 = 10.0 * (rng.normal(size=n) + 1j * rng.normal(size=n))
+        data = data + 2 * (psi4[:, None] * (decay * np.exp(1j * 2.5)) ** q).real
+    return data
+
+
+def test_harmonic_rule_picks_mean_fundamental_and_harmonic():
+    res = flow_modes.field_dmd(synthetic(), rank=5)
+    ms = flow_modes.select(res, flow_modes.HarmonicRule())
+    assert np.angle(ms.eigenvalues) == pytest.approx([0.0, 0.4, 0.8], abs=1e-6)
+    assert not ms.filled.any()
+
+
+def test_persistence_weighting_ignores_a_decaying_mode_with_large_amplitude():
+    data = synthetic(decay=0.5)
+    res = flow_modes.field_dmd(data, rank=7)
+    plain = flow_modes.select(res, flow_modes.HarmonicRule())
+    weighted = flow_modes.select(res, flow_modes.HarmonicRule(), window=data.shape[1] - 1)
+    # by |alpha| alone the decaying mode at 2.5 rad wins the harmonic slot; weighted by persistence it does not
+    assert np.min(np.abs(np.angle(plain.eigenvalues[1:]) - 2.5)) < 1e-3
+    assert np.angle(weighted.eigenvalues) == pytest.approx([0.0, 0.4, 0.8], abs=1e-6)
+
+
+def test_band_rule_takes_the_dominant_mode_per_band_and_flags_empty_bands():
+    res = flow_modes.field_dmd(synthetic(w=1.04, w3=2.08, decay=0.9), rank=7)
+    rule = flow_modes.forced_rule(1.04, 1.0, (0.33, 0.43))
+    ms = flow_modes.select(res, rule)
+    assert ms.a == 4
+    ang = np.angle(ms.eigenvalues)
+    assert ang[0] == pytest.approx(0.0, abs=1e-9)
+    assert ang[1] == pytest.approx(1.04, abs=1e-6) and ang[3] == pytest.approx(2.08, abs=1e-6)
+    assert list(ms.filled) == [False, False, True, False]  # nothing near 0.38 rad: nearest taken, flagged
+
+
+def test_recompute_band_spans_the_identified_phases_plus_margin():
+    lo, hi = flow_modes.recompute_band([0.35, 0.36, 0.41, 0.38, None], margin=0.02, quantiles=(0.0, 1.0))
+    assert (lo, hi) == pytest.approx((0.33, 0.43))
+    with pytest.raises(ValueError, match="no phases"):
+        flow_modes.recompute_band([None])
+
+
+def test_phase_normalization_makes_reference_real_and_keeps_mode_times_amplitude():
+    res = flow_modes.field_dmd(synthetic(), rank=5)
+    ms = flow_modes.select(res, flow_modes.HarmonicRule())
+    ref = np.array([3, 7, 11])
+    nm = flow_modes.normalize_phase(ms, ref)
+    r = nm.modes[ref, np.arange(3)]
+    assert np.allclose(r.imag, 0.0, atol=1e-12) and np.all(r.real > 0)
+    np.testing.assert_allclose(nm.modes * nm.amplitudes, ms.modes * ms.amplitudes, atol=1e-12)
+
+
+def test_features_round_trip_and_length():
+    res = flow_modes.field_dmd(synthetic(n=12), rank=5)
+    ms = flow_modes.normalize_phase(flow_modes.select(res, flow_modes.HarmonicRule()), 0)
+    x = flow_modes.feature_vector(ms)
+    assert x.shape == (flow_modes.feature_length(12, 3),) == ((2 * 3 - 1) * 13,)
+    modes, amps = flow_modes.unpack_features(x, 12, 3)
+    np.testing.assert_allclose(modes[:, 1:], ms.modes[:, 1:], atol=1e-12)
+    np.testing.assert_allclose(modes[:, 0], ms.modes[:, 0].real)
+    np.testing.assert_allclose(amps[1:], ms.amplitudes[1:], atol=1e-12)
+    with pytest.raises(ValueError, match="does not fit"):
+        flow_modes.unpack_features(x[:-1], 12, 3)
+
+
+def test_projection_of_the_true_modes_reproduces_three_mode_data():
+    data = synthetic()
+    ms = flow_modes.select(flow_modes.field_dmd(data, rank=5), flow_modes.HarmonicRule())
+    rec = flow_modes.project(ms.modes, ms.eigenvalues, ms.amplitudes, np.arange(data.shape[1]))
+    np.testing.assert_allclose(rec, data, atol=1e-8 * np.abs(data).max())
+    # unit-circle eigenvalues change nothing for steady modes
+    rec_u = flow_modes.project(ms.modes, ms.eigenvalues, ms.amplitudes, np.arange(50), unit=True)
+    np.testing.assert_allclose(rec_u, data[:, :50], atol=1e-6 * np.abs(data).max())
+
+
+def test_delay_embedding_is_causal_and_helps_few_sensors_find_the_frequency():
+    s = np.arange(12.0).reshape(2, 6)
+    h = flow_modes.delay_embed(s, 3)
+    assert h.shape == (6, 4)
+    np.testing.assert_array_equal(h[:, 0], [2, 8, 1, 7, 0, 6])  # newest first, column 0 at sample 2
+    with pytest.raises(ValueError, match="delays"):
+        flow_modes.delay_embed(s, 0)
+    # two sensors, three frequencies: exact DMD of 2 rows cannot hold the mean and two oscillations
+    data = synthetic(n=2, m=200)
+    emb = flow_modes.select(flow_modes.surface_dmd(flow_modes.delay_embed(data, 6)), flow_modes.HarmonicRule(), 190)
+    assert np.angle(emb.eigenvalues[1]) == pytest.approx(0.4, abs=1e-3)
+
+
+def test_bad_inputs_are_refused_with_reasons():
+    with pytest.raises(ValueError, match="phase bands"):
+        flow_modes.BandRule(((1.2, 1.0),))
+    with pytest.raises(ValueError, match="Nyquist"):
+        flow_modes.forcing_bands(2.0, 1.0)
+    with pytest.raises(ValueError, match="positive phase"):
+        q = np.arange(20)
+        real = np.outer(np.arange(1.0, 6.0), 0.9**q) + np.outer(np.ones(5) - np.arange(5) % 2, 0.7**q)
+        flow_modes.select(flow_modes.field_dmd(real, 2), flow_modes.HarmonicRule())
+    with pytest.raises(ValueError, match="surface samples"):
+        flow_modes.surface_matrix(np.ones(5), 0.0, 1.0, 1.0)
