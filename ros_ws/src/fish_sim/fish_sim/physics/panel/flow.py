@@ -521,7 +521,7 @@ class PanelFlow:
         """Merge far-wake blob pairs until at most ``max_vortices`` per shedding edge remain.
 
         Blobs are kept in order of birth.  Among the 32 oldest blobs farther than ``merge_distance`` from
-        every body the closest pair is merged (pairs of one sign preferred, distances of mixed pairs
+        every body (and, in a free stream, downstream of every body) the closest pair is merged (pairs of one sign preferred, distances of mixed pairs
         counted double) into one blob at the circulation-weighted centre.
         """
         P = self.params
@@ -530,10 +530,14 @@ class PanelFlow:
         cap = P.max_vortices * nshed
         while len(w) > cap:
             far = np.ones(len(w), dtype=bool)
+            speed = float(np.hypot(*self.U))
             if self.kin is not None and P.merge_distance > 0:
                 for k in self.kin:
                     d = w.positions - k.pose[:2]
                     far &= (d * d).sum(axis=1) > P.merge_distance**2
+                    if speed > 0:
+                        # in a stream, blobs still to pass a body downstream are not merged
+                        far &= d @ (self.U / speed) > 0.0
             cand = np.flatnonzero(far)[:32]
             if len(cand) < 2:
                 cand = np.arange(min(len(w), 32))
