@@ -24,6 +24,7 @@ setup(
         "console_scripts": [
             "wake_classifier = fish_sensing.nodes.wake_classifier:main",
             "koopman_localizer = fish_sensing.nodes.koopman_localizer:main",
+            "flow_reconstructor = fish_sensing.nodes.flow_reconstructor:main",
         ],
     },
 )

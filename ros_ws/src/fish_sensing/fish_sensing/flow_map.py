@@ -1,0 +1,550 @@
+"""The map of eq. 6.39 from surface mode features X to field mode features Y, its data and training.
+
+N(x) = W4 tanh(W3 tanh(W2 tanh(W1 x + b1) + b2) + b3) + b4 with 500, 1000, 1500 tanh units (eq. 6.39),
+trained with Adam on the mean-squared error (eq. 6.41) and the early stopping of §6.4.4: every 10th
+epoch the validation loss L_v is computed; the best weights are kept, and once 100 epochs have passed
+training stops when L_v > 1.2 L_min.
+
+Reduced output basis (the issue's 5 MB limit). Y has (2a - 1)(3 P + 1) entries, thousands for a grid
+of a few hundred points, and a 1500-wide output layer over it alone would exceed 5 MB. So the network
+predicts the coefficients of Y in a POD basis of the training targets: Y is centred, each block (the
+mode entries of mode i, its amplitude entries) divided by its training spread so that mode shapes and
+amplitudes weigh alike, and projected on the leading ``basis_rank`` left singular vectors. The weights
+are stored in float16 (the model file is the network, the basis and the normalization); the scores
+in the manifest are those of the stored (rounded) model.
+
+Splits (§6.4.4): the training windows start at b in ``train_b`` in every run but the test one, 20 per
+run drawn with the seed; validation windows at b in ``val_b``, 5 per run; the test run (U* = 15 for
+the free case, A = 0.5 for the forced) is never seen in training.
+
+    python -m fish_sensing.flow_map [--case free|forced|both] [--small] [--out fish_sensing/models]
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import io
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from fish_sensing import flow_dataset, flow_modes
+
+HIDDEN = (500, 1000, 1500)
+MAX_MODEL_BYTES = 5_000_000
+
+
+@dataclass(frozen=True)
+class CaseSpec:
+    """Windows, DMD rank, selection and splits of one case (§6.3.2, §6.4.1, §6.4.4)."""
+
+    case: str
+    window: int  # m: snapshots in X (the window holds m + 1)
+    rank: int  # truncation r of the field DMD
+    train_b: tuple[int, int]  # inclusive range of window starts for training
+    val_b: tuple[int, int]
+    test_param: float
+    n_train: int = 20  # windows per run
+    n_val: int = 5
+    horizon: float = 20.0  # reconstruction length [time units c / U] (§6.5)
+    zero_tol: float = flow_modes.ZERO_TOL
+    ratio: float = 1.1  # eq. 6.25
+    omega: float = 1.04  # forcing [rad/s] (forced case)
+    band_half_width: float = 0.04  # eq. 6.28: 1.00 < angle < 1.08
+    band_margin: float = 0.02  # §6.4.1.2
+    basis_rank: int = 32
+    delays: int = 6  # surface delay embedding (flow_modes.delay_embed); 1 is the chapter's exact DMD
+    persistence: bool = True  # rank modes by |alpha| mean |lambda|^q (flow_modes.mode_magnitude)
+    seed: int = 2023
+
+    def __post_init__(self):
+        if self.case not in flow_dataset.CASES:
+            raise ValueError(f"case must be one of {flow_dataset.CASES}, got {self.case!r}")
+        if self.window < 3 or self.rank < 2:
+            raise ValueError(f"window must be >= 3 and rank >= 2, got {self.window}, {self.rank}")
+        for name in ("train_b", "val_b"):
+            lo, hi = getattr(self, name)
+            if not 0 <= lo <= hi:
+                raise ValueError(f"{name} must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)}")
+
+    def last_start(self, n_snapshots: int) -> int:
+        """The last window start b with b + m <= M - 1."""
+        return n_snapshots - 1 - self.window
+
+    @property
+    def first_start(self) -> int:
+        """The first window start: the delay embedding needs d - 1 earlier samples."""
+        return self.delays - 1
+
+
+def default_spec(case: str, small: bool = False) -> CaseSpec:
+    """The splits of §6.4.4 scaled to this project's runs (free: 260 snapshots at 40 Hz, forced: 130 at 1 Hz)."""
+    if case == "free":
+        if small:
+            return CaseSpec(
+                "free",
+                window=16,
+                rank=8,
+                train_b=(0, 12),
+                val_b=(18, 22),
+                test_param=12.0,
+                n_train=6,
+                n_val=2,
+                horizon=4.0,
+                basis_rank=8,
+            )
+        return CaseSpec("free", window=100, rank=20, train_b=(0, 110), val_b=(130, 159), test_param=15.0)
+    if case == "forced":
+        if small:
+            return CaseSpec(
+                "forced",
+                window=12,
+                rank=8,
+                train_b=(0, 8),
+                val_b=(14, 16),
+                test_param=0.4,
+                n_train=6,
+                n_val=2,
+                horizon=4.0,
+                basis_rank=8,
+            )
+        return CaseSpec("forced", window=50, rank=20, train_b=(0, 50), val_b=(70, 79), test_param=0.5, basis_rank=24)
+    raise ValueError(f"case must be one of {flow_dataset.CASES}, got {case!r}")
+
+
+# --- samples -------------------------------------------------------------------------------------
+
+
+@dataclass
+class CaseData:
+    """The runs of a case as DMD-ready matrices: S (ks, M) and F (3 P', M) per run, the mask, the rule."""
+
+    spec: CaseSpec
+    runs: list
+    mask: np.ndarray
+    surface: list
+    fields: list
+    rule: object = None
+    unforced_phases: list = field(default_factory=list)
+
+    @property
+    def params(self) -> list[float]:
+        return [r.param for r in self.runs]
+
+    @property
+    def n_points(self) -> int:
+        return int(self.mask.sum())
+
+    def run_index(self, param: float) -> int:
+        for i, r in enumerate(self.runs):
+            if abs(r.param - param) < 1e-9:
+                return i
+        raise ValueError(f"no run with parameter {param} (have {self.params})")
+
+    def windows(self, i: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+        m, d = self.spec.window, self.spec.delays
+        if b < d - 1:
+            raise ValueError(f"window start {b} < {d - 1}: the delay embedding needs earlier samples")
+        return self.surface[i][:, b - d + 1 : b + m + 1], self.fields[i][:, b : b + m + 1]
+
+
+def case_data(runs, spec: CaseSpec, mask: np.ndarray | None = None, rule=None) -> CaseData:
+    """Matrices of the runs; the selection rule of the case (the forced bands recomputed from training data)."""
+    if not runs:
+        raise ValueError("no runs")
+    mask = flow_modes.field_mask(runs) if mask is None else np.asarray(mask, bool)
+    surface = [flow_modes.surface_matrix(r.surface, r.ambient, r.rho, r.U) for r in runs]
+    fields = [flow_modes.field_matrix(r.pressure, r.velocity, mask, r.rho, r.U) for r in runs]
+    data = CaseData(spec, list(runs), mask, surface, fields)
+    need = spec.window + 1 + spec.val_b[1]
+    if runs[0].n_snapshots < need:
+        raise ValueError(f"runs have {runs[0].n_snapshots} snapshots; the windows of {spec} need {need}")
+    if rule is None:
+        rule = _case_rule(data)
+    data.rule = rule
+    return data
+
+
+def _case_rule(data: CaseData):
+    spec = data.spec
+    if spec.case == "free":
+        return flow_modes.HarmonicRule(spec.zero_tol, spec.ratio)
+    # Forced (§6.4.1.2): forcing and harmonic bands from w dt; the unforced mode's band from the
+    # dominant remaining phase of the field modes over the training runs.
+    dt = data.runs[0].dt
+    known = flow_modes.forcing_bands(spec.omega, dt, spec.band_half_width)
+    phases = []
+    for i, r in enumerate(data.runs):
+        if abs(r.param - spec.test_param) < 1e-9:
+            continue
+        for b in np.linspace(max(spec.train_b[0], spec.first_start), spec.train_b[1], 5).astype(int):
+            _, fw = data.windows(i, int(b))
+            phases.append(
+                flow_modes.dominant_phase(
+                    flow_modes.field_dmd(fw, spec.rank), known, spec.zero_tol, spec.window if spec.persistence else None
+                )
+            )
+    data.unforced_phases = phases
+    band = flow_modes.recompute_band(phases, spec.band_margin)
+    return flow_modes.forced_rule(spec.omega, dt, band, spec.band_half_width)
+
+
+def split_starts(data: CaseData, split: str) -> list[tuple[int, int]]:
+    """(run index, b) pairs of a split: train/val drawn per run with the seed, test every start of the test run."""
+    spec = data.spec
+    rng = np.random.default_rng(spec.seed + {"train": 0, "val": 1, "test": 2}[split])
+    out = []
+    if split == "test":
+        i = data.run_index(spec.test_param)
+        last = min(spec.last_start(data.runs[i].n_snapshots), spec.val_b[1])
+        return [(i, b) for b in range(spec.first_start, last + 1)]
+    lo, hi = spec.train_b if split == "train" else spec.val_b
+    n = spec.n_train if split == "train" else spec.n_val
+    for i, r in enumerate(data.runs):
+        if abs(r.param - spec.test_param) < 1e-9:
+            continue
+        hi_i = min(hi, spec.last_start(r.n_snapshots))
+        starts = np.arange(max(lo, spec.first_start), hi_i + 1)
+        take = rng.choice(starts, size=min(n, starts.size), replace=False)
+        out += [(i, int(b)) for b in np.sort(take)]
+    return out
+
+
+def raw_modes(data: CaseData, starts) -> list[flow_modes.WindowModes]:
+    """Selected (not yet normalized) surface and field modes of the given windows."""
+    out = []
+    for i, b in starts:
+        sw, fw = data.windows(i, b)
+        out.append(
+            flow_modes.window_modes(
+                sw, data.rule, fw, data.spec.rank, delays=data.spec.delays, persistence=data.spec.persistence
+            )
+        )
+    return out
+
+
+def features(wms, s_ref, f_ref) -> tuple[np.ndarray, np.ndarray]:
+    """X (W, (2a-1)(ks+1)) and Y (W, (2a-1)(kf+1)) of eqs. 6.37-6.38 after phase normalization."""
+    xs, ys = [], []
+    for w in wms:
+        xs.append(flow_modes.feature_vector(flow_modes.normalize_phase(w.surface, s_ref)))
+        ys.append(flow_modes.feature_vector(flow_modes.normalize_phase(w.field, f_ref)))
+    return np.array(xs), np.array(ys)
+
+
+# --- network -------------------------------------------------------------------------------------
+
+
+class FlowMapNet(nn.Module):
+    """Eq. 6.39: three tanh layers (500, 1000, 1500) and a linear output."""
+
+    def __init__(self, n_in: int, n_out: int, hidden=HIDDEN):
+        super().__init__()
+        layers, prev = [], n_in
+        for h in hidden:
+            layers += [nn.Linear(prev, h), nn.Tanh()]
+            prev = h
+        layers.append(nn.Linear(prev, n_out))
+        self.layers = nn.Sequential(*layers)
+
+    def forward(self, x):
+        return self.layers(x)
+
+
+def _blocks(n: int, a: int) -> list[slice]:
+    """Slices of Y (or X) per block: mode-1 entries, alpha_1, then per mode i > 1 its entries and its alpha."""
+    out = [slice(0, n), slice(n, n + 1)]
+    o = n + 1
+    for _ in range(1, a):
+        out += [slice(o, o + 2 * n), slice(o + 2 * n, o + 2 * n + 2)]
+        o += 2 * n + 2
+    return out
+
+
+@dataclass
+class FlowMap:
+    """A trained map with its normalization and output basis; ``meta`` says how to build its inputs."""
+
+    net: FlowMapNet
+    x_mean: np.ndarray
+    x_std: np.ndarray
+    y_mean: np.ndarray
+    y_scale: np.ndarray
+    basis: np.ndarray  # (dim Y, basis_rank), orthonormal columns in scaled-Y space
+    meta: dict
+
+    def predict(self, x: np.ndarray) -> np.ndarray:
+        """Y~ = N(X) for X (W, dim X) or (dim X,), back in the units of eq. 6.38."""
+        x = np.atleast_2d(np.asarray(x, float))
+        if x.shape[1] != self.x_mean.size:
+            raise ValueError(f"feature vector of length {x.shape[1]}, the map takes {self.x_mean.size}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("surface features contain non-finite values")
+        z = torch.as_tensor((x - self.x_mean) / self.x_std, dtype=torch.float32)
+        with torch.no_grad():
+            c = self.net(z).double().numpy()
+        return c @ self.basis.T * self.y_scale + self.y_mean
+
+    def save(self, path: Path) -> int:
+        """Write the map (float16 weights and basis) and return the file size [bytes]."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        buf = io.BytesIO()
+        self.save_to(buf)
+        path.write_bytes(buf.getvalue())
+        return path.stat().st_size
+
+    @classmethod
+    def load(cls, path) -> FlowMap:
+        """A map from a path or a binary file object written by save / save_to."""
+        src = path if hasattr(path, "read") else Path(path)
+        blob = torch.load(src, map_location="cpu", weights_only=True)
+        meta = json.loads(blob["meta"])
+        net = FlowMapNet(meta["n_in"], meta["n_basis"], tuple(meta["hidden"]))
+        net.load_state_dict({k: v.float() for k, v in blob["state"].items()})
+        net.eval()
+        return cls(
+            net,
+            blob["x_mean"].double().numpy(),
+            blob["x_std"].double().numpy(),
+            blob["y_mean"].double().numpy(),
+            blob["y_scale"].double().numpy(),
+            blob["basis"].double().numpy(),
+            meta,
+        )
+
+    def rounded(self) -> FlowMap:
+        """The map as stored (float16 weights and basis), for scores that match the shipped file."""
+        buf = io.BytesIO()
+        self.save_to(buf)
+        buf.seek(0)
+        return FlowMap.load(buf)
+
+    def save_to(self, buf) -> None:
+        """Write the map to a binary file object: float16 weights and basis, float32 normalization."""
+        state = {k: v.half() for k, v in self.net.state_dict().items()}
+        torch.save(
+            {
+                "state": state,
+                "x_mean": torch.as_tensor(self.x_mean),
+                "x_std": torch.as_tensor(self.x_std),
+                "y_mean": torch.as_tensor(self.y_mean, dtype=torch.float32),
+                "y_scale": torch.as_tensor(self.y_scale, dtype=torch.float32),
+                "basis": torch.as_tensor(self.basis, dtype=torch.float16),
+                "meta": json.dumps(self.meta),
+            },
+            buf,
+        )
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    lr: float = 2e-4
+    batch: int = 16
+    max_epochs: int = 1500
+    check_every: int = 10  # §6.4.4
+    min_epochs: int = 100
+    patience_ratio: float = 1.2
+    seed: int = 2023
+    threads: int = 1
+    hidden: tuple[int, ...] = HIDDEN  # eq. 6.39; smaller only in tests
+
+
+def replace_config(cfg: TrainConfig, **changes) -> TrainConfig:
+    """A copy of a training configuration with some fields changed."""
+    from dataclasses import replace
+
+    return replace(cfg, **changes)
+
+
+def fit_output_basis(y: np.ndarray, n: int, a: int, rank: int):
+    """Centre, block-scale and POD-truncate training targets: (mean, scale per entry, basis (dim, r))."""
+    mean = y.mean(axis=0)
+    scale = np.ones(y.shape[1])
+    for sl in _blocks(n, a):
+        s = float(np.sqrt(np.mean((y[:, sl] - mean[sl]) ** 2)))
+        scale[sl] = s if s > 1e-12 else 1.0
+    z = (y - mean) / scale
+    u, s, vh = np.linalg.svd(z, full_matrices=False)
+    r = min(rank, vh.shape[0])
+    return mean, scale, vh[:r].T
+
+
+def train_map(
+    x_t,
+    y_t,
+    x_v,
+    y_v,
+    n_field: int,
+    a: int,
+    basis_rank: int,
+    cfg: TrainConfig = TrainConfig(),
+    meta: dict | None = None,
+    log=None,
+) -> tuple[FlowMap, dict]:
+    """Train eq. 6.39 on (X, Y) with early stopping (§6.4.4); returns the best map and a history."""
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(cfg.threads)
+    x_t, y_t, x_v, y_v = (np.asarray(v, float) for v in (x_t, y_t, x_v, y_v))
+    if len(x_t) < 2 or len(x_v) < 1:
+        raise ValueError(f"need >= 2 training and >= 1 validation samples, got {len(x_t)}, {len(x_v)}")
+    x_mean = x_t.mean(axis=0)
+    x_std = x_t.std(axis=0)
+    x_std[x_std < 1e-9] = 1.0
+    y_mean, y_scale, basis = fit_output_basis(y_t, n_field, a, basis_rank)
+
+    def coeff(y):
+        return torch.as_tensor(((y - y_mean) / y_scale) @ basis, dtype=torch.float32)
+
+    xt = torch.as_tensor((x_t - x_mean) / x_std, dtype=torch.float32)
+    xv = torch.as_tensor((x_v - x_mean) / x_std, dtype=torch.float32)
+    ct, cv = coeff(y_t), coeff(y_v)
+    net = FlowMapNet(xt.shape[1], basis.shape[1], cfg.hidden)
+    opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
+    gen = torch.Generator().manual_seed(cfg.seed)
+    best, best_state, best_epoch, history = np.inf, None, 0, []
+    t0 = time.time()
+    for epoch in range(1, cfg.max_epochs + 1):
+        net.train()
+        perm = torch.randperm(len(xt), generator=gen)
+        for k in range(0, len(xt), cfg.batch):
+            idx = perm[k : k + cfg.batch]
+            opt.zero_grad()
+            loss = ((net(xt[idx]) - ct[idx]) ** 2).mean()
+            loss.backward()
+            opt.step()
+        if epoch % cfg.check_every:
+            continue
+        net.eval()
+        with torch.no_grad():
+            lv = float(((net(xv) - cv) ** 2).mean())
+            lt = float(((net(xt) - ct) ** 2).mean())
+        history.append((epoch, lt, lv))
+        if log:
+            log(f"epoch {epoch}: train {lt:.4g} val {lv:.4g}")
+        if lv < best:
+            best, best_epoch = lv, epoch
+            best_state = {k: v.clone() for k, v in net.state_dict().items()}
+        elif epoch >= cfg.min_epochs and lv > cfg.patience_ratio * best:
+            break
+    net.load_state_dict(best_state)
+    net.eval()
+    meta = dict(meta or {})
+    meta.update(n_in=int(xt.shape[1]), n_basis=int(basis.shape[1]), hidden=list(cfg.hidden), n_field=int(n_field), a=a)
+    info = {
+        "best_epoch": best_epoch,
+        "epochs": history[-1][0],
+        "val_loss": best,
+        "train_seconds": time.time() - t0,
+        "history": history,
+    }
+    return FlowMap(net, x_mean, x_std, y_mean, y_scale, basis, meta), info
+
+
+def rule_meta(rule) -> dict:
+    if isinstance(rule, flow_modes.HarmonicRule):
+        return {"kind": "harmonic", "zero_tol": rule.zero_tol, "ratio": rule.ratio}
+    return {"kind": "bands", "zero_tol": rule.zero_tol, "bands": [list(b) for b in rule.bands]}
+
+
+def rule_from_meta(m: dict):
+    if m["kind"] == "harmonic":
+        return flow_modes.HarmonicRule(m["zero_tol"], m["ratio"])
+    return flow_modes.BandRule(tuple(tuple(b) for b in m["bands"]), m["zero_tol"])
+
+
+def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tuple[FlowMap, dict]:
+    """References, features and training of one case; the map's meta carries all the node needs."""
+    spec = data.spec
+    tr = raw_modes(data, split_starts(data, "train"))
+    va = raw_modes(data, split_starts(data, "val"))
+    s_ref = flow_modes.reference_elements([w.surface for w in tr])
+    f_ref = flow_modes.reference_elements([w.field for w in tr])
+    x_t, y_t = features(tr, s_ref, f_ref)
+    x_v, y_v = features(va, s_ref, f_ref)
+    r0 = data.runs[0]
+    meta = {
+        "case": spec.case,
+        "spec": asdict(spec),
+        "rule": rule_meta(data.rule),
+        "s_ref": s_ref.tolist(),
+        "f_ref": f_ref.tolist(),
+        "n_sensors": int(data.surface[0].shape[0]),
+        "mask": data.mask.astype(int).tolist(),
+        "grid_shape": list(r0.grid_shape),
+        "grid_extent": [
+            float(r0.points[:, 0].min()),
+            float(r0.points[:, 0].max()),
+            float(r0.points[:, 1].min()),
+            float(r0.points[:, 1].max()),
+        ],
+        "dt": r0.dt,
+        "rho": r0.rho,
+        "U": r0.U,
+        "chord": r0.chord,
+        "train_params": [p for p in data.params if abs(p - spec.test_param) > 1e-9],
+    }
+    a = data.rule.a
+    fmap, info = train_map(x_t, y_t, x_v, y_v, data.n_points * 3, a, spec.basis_rank, cfg, meta, log)
+    info.update(
+        n_train=len(x_t),
+        n_val=len(x_v),
+        filled_fraction=float(np.mean([w.field.filled.any() or w.surface.filled.any() for w in tr])),
+    )
+    return fmap, info
+
+
+def shipped_folder() -> Path:
+    return Path(__file__).resolve().parent / "models"
+
+
+def model_path(folder: Path, case: str) -> Path:
+    return Path(folder) / f"flow_{case}.pt"
+
+
+def main(argv=None):
+    from fish_sensing import flow_reconstruction
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--case", choices=(*flow_dataset.CASES, "both"), default="both")
+    ap.add_argument("--small", action="store_true")
+    ap.add_argument("--out", default=str(shipped_folder()))
+    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
+    a = ap.parse_args(argv)
+    out = Path(a.out)
+    manifest_path = out / "flow_manifest.json"
+    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
+    for case in flow_dataset.CASES if a.case == "both" else (a.case,):
+        cfg = flow_dataset.config(case, a.small)
+        runs = flow_dataset.generate(cfg, a.processes)
+        data = case_data(runs, default_spec(case, a.small))
+        fmap, info = train_case(data, TrainConfig(max_epochs=a.max_epochs), log=lambda s: print(s, flush=True))
+        size = fmap.save(model_path(out, case))
+        if size >= MAX_MODEL_BYTES:
+            print(f"warning: {model_path(out, case)} is {size} bytes (>= 5 MB)", file=sys.stderr)
+        scores = flow_reconstruction.evaluate(data, FlowMap.load(model_path(out, case)))
+        manifest[case] = {
+            "file": model_path(out, case).name,
+            "bytes": size,
+            "seed": TrainConfig.seed,
+            "command": "python -m fish_sensing.flow_map " + " ".join(argv if argv is not None else sys.argv[1:]),
+            "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+            "dataset": asdict(cfg),
+            "training": {k: v for k, v in info.items() if k != "history"},
+            "scores": scores.as_dict(),
+            "output_basis": f"POD of block-scaled Y, {fmap.basis.shape[1]} coefficients (5 MB limit)",
+        }
+        manifest_path.write_text(json.dumps(manifest, indent=1, default=str) + "\n")
+        print(json.dumps({case: scores.as_dict()}), flush=True)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,128 @@
+"""The map of eq. 6.39 and the reconstruction of eq. 6.42 on the small free and forced datasets.
+
+Training runs on tiny data with tiny hidden layers (the shipped map uses 500, 1000, 1500); what is
+asserted is behaviour: splits, early stopping, seeds, the stored model, and that a trained map
+reconstructs better than a map that knows nothing of the surface.
+"""
+
+import numpy as np
+import pytest
+
+from fish_sensing import flow_dataset, flow_map, flow_modes, flow_reconstruction
+
+TINY = flow_map.TrainConfig(max_epochs=150, hidden=(32, 32, 32), lr=1e-3, batch=8)
+
+
+@pytest.fixture(scope="module")
+def free_data(tmp_path_factory):
+    cfg = flow_dataset.config("free", small=True, cache_dir=str(tmp_path_factory.mktemp("flow") / "free"))
+    return flow_map.case_data(
+        flow_dataset.generate(cfg, processes=1, progress=False), flow_map.default_spec("free", True)
+    )
+
+
+@pytest.fixture(scope="module")
+def trained(free_data):
+    return flow_map.train_case(free_data, TINY)
+
+
+def test_splits_keep_the_test_run_out_and_windows_inside_the_runs(free_data):
+    spec = free_data.spec
+    test_i = free_data.run_index(spec.test_param)
+    for split in ("train", "val"):
+        starts = flow_map.split_starts(free_data, split)
+        assert starts and all(i != test_i for i, _ in starts)
+        lo, hi = spec.train_b if split == "train" else spec.val_b
+        assert all(max(lo, spec.delays - 1) <= b <= hi for _, b in starts)
+    test = flow_map.split_starts(free_data, "test")
+    assert {i for i, _ in test} == {test_i}
+    for i, b in test:
+        sw, fw = free_data.windows(i, b)
+        assert sw.shape[1] == spec.window + spec.delays and fw.shape[1] == spec.window + 1
+    assert flow_map.split_starts(free_data, "train") == flow_map.split_starts(free_data, "train")
+
+
+def test_training_early_stops_and_is_seeded(free_data, trained):
+    fmap, info = trained
+    epochs = [e for e, _, _ in info["history"]]
+    assert epochs[0] == 10 and all(e % 10 == 0 for e in epochs)
+    losses = [lv for _, _, lv in info["history"]]
+    assert info["val_loss"] == pytest.approx(min(losses))
+    last = info["history"][-1]
+    # either it ran to max_epochs or it stopped at >= 100 epochs with L_v > 1.2 L_min
+    assert last[0] == TINY.max_epochs or (last[0] >= 100 and last[2] > 1.2 * info["val_loss"])
+    assert info["history"][0][1] > info["history"][-1][1]  # the training loss went down
+    again, _ = flow_map.train_case(free_data, flow_map.replace_config(TINY, max_epochs=20))
+    again2, _ = flow_map.train_case(free_data, flow_map.replace_config(TINY, max_epochs=20))
+    for (k, a), (_, b) in zip(again.net.state_dict().items(), again2.net.state_dict().items()):
+        assert torch_equal(a, b), k
+
+
+def torch_equal(a, b):
+    import torch
+
+    return torch.equal(a, b)
+
+
+def test_stored_map_round_trips_in_float16_and_rejects_bad_features(free_data, trained, tmp_path):
+    fmap, _ = trained
+    size = fmap.save(tmp_path / "m.pt")
+    assert 0 < size < flow_map.MAX_MODEL_BYTES
+    loaded = flow_map.FlowMap.load(tmp_path / "m.pt")
+    x = np.array(
+        [
+            flow_modes.feature_vector(flow_modes.normalize_phase(w.surface, fmap.meta["s_ref"]))
+            for w in flow_map.raw_modes(free_data, flow_map.split_starts(free_data, "val"))
+        ]
+    )
+    y0, y1 = fmap.predict(x), loaded.predict(x)
+    assert np.abs(y1 - y0).max() <= 1e-2 * np.abs(y0).max()
+    np.testing.assert_allclose(loaded.predict(x), fmap.rounded().predict(x))
+    with pytest.raises(ValueError, match="length"):
+        loaded.predict(x[:, :-1])
+    with pytest.raises(ValueError, match="non-finite"):
+        loaded.predict(np.full_like(x, np.nan))
+
+
+def test_reconstruction_beats_the_mean_field_and_the_oracle_is_better_still(free_data, trained, tmp_path):
+    fmap, _ = trained
+    scores = flow_reconstruction.evaluate(free_data, fmap, stride=1)
+    assert scores.n_windows > 0 and scores.horizon_snapshots == flow_reconstruction.horizon_snapshots(free_data)
+    # a map that always answers the training mean of Y (zero coefficients) is the baseline
+    blind = flow_map.FlowMap(fmap.net, fmap.x_mean, fmap.x_std, fmap.y_mean, fmap.y_scale, fmap.basis * 0.0, fmap.meta)
+    base = flow_reconstruction.evaluate(free_data, blind, stride=1)
+    assert scores.rel_l2_velocity <= base.rel_l2_velocity * 1.05
+    assert scores.oracle_rel_l2_velocity < scores.rel_l2_velocity
+    assert scores.oracle_rel_l2_pressure < 1.0
+    paths = flow_reconstruction.figures(free_data, fmap, tmp_path / "fig")
+    assert [p.name.split("_")[-1] for p in paths] == ["pressure.png", "u.png"] and all(p.stat().st_size for p in paths)
+
+
+def test_reconstructor_reads_absolute_pressures_and_refuses_bad_windows(free_data, trained):
+    fmap, _ = trained
+    rec = flow_reconstruction.Reconstructor(fmap)
+    run = free_data.runs[0]
+    window = run.surface[: rec.samples_needed]
+    f = rec.project(window, run.ambient, [0, rec.window])
+    fields = rec.fields(f)
+    assert fields.pressure.shape == (*rec.grid_shape, 2)
+    assert np.isnan(fields.u).sum() == (~rec.mask).sum() * 2
+    with pytest.raises(ValueError, match="surface window must be"):
+        rec.project(window[1:], run.ambient, [0])
+    bad = window.copy()
+    bad[3, 2] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        rec.project(bad, run.ambient, [0])
+
+
+def test_forced_rule_recomputes_the_unforced_band_from_data(tmp_path):
+    cfg = flow_dataset.config("forced", small=True, cache_dir=str(tmp_path / "forced"))
+    data = flow_map.case_data(flow_dataset.generate(cfg, 1, False), flow_map.default_spec("forced", True))
+    rule = data.rule
+    assert isinstance(rule, flow_modes.BandRule) and rule.a == 4
+    w = cfg.omega / cfg.sample_rate
+    assert rule.bands[0] == pytest.approx((w - 0.04, w + 0.04))
+    assert rule.bands[2] == pytest.approx((2 * w - 0.08, 2 * w + 0.08))
+    phases = [p for p in data.unforced_phases if p is not None]
+    lo, hi = rule.bands[1]
+    assert lo <= np.quantile(phases, 0.05) and np.quantile(phases, 0.95) <= hi
