@@ -88,6 +88,9 @@ def test_blob_velocity_matches_reference_and_point_vortex_far_away():
     pts = rng.normal(size=(9, 2))
     np.testing.assert_allclose(blob_velocity(pts, pos, gam, 0.1), blob_velocity_reference(pts, pos, gam, 0.1),
                                atol=1e-13)
+    cores = rng.uniform(0.01, 0.3, 12)
+    np.testing.assert_allclose(blob_velocity(pts, pos, gam, cores), blob_velocity_reference(pts, pos, gam, cores),
+                               atol=1e-13)
     u = blob_velocity(np.array([[100.0, 0.0]]), np.zeros((1, 2)), np.array([2 * np.pi]), 0.05)
     np.testing.assert_allclose(u, [[0.0, 0.01]], rtol=1e-6)
 

@@ -18,7 +18,7 @@ def _flow_with_wake(gammas, positions, cap):
     f = PanelFlow([FlowBody(naca4("0012", 1.0, 20))], FlowParams(max_vortices=cap, merge_distance=2.0))
     f.solve([Kinematics([0, 0, 0], [0, 0, 0])], shed=False)
     for k, (g, p) in enumerate(zip(gammas, positions)):
-        f.wake.append(p, g, 0, k)
+        f.wake.append(p, g, 0, k, 0.02)
     return f
 
 
@@ -50,3 +50,16 @@ def test_merging_mixed_signs_keeps_total_circulation_exactly():
     f._merge()
     assert len(f.wake) == 10
     assert f.wake.gammas.sum() == pytest.approx(gam.sum(), abs=1e-13)
+
+
+def test_merged_core_keeps_the_second_moment_of_vorticity():
+    pos = np.array([[5.0, 0.0], [5.3, 0.4], [40.0, 0.0]])
+    gam = np.array([0.2, 0.1, -0.1])
+    f = _flow_with_wake(gam, pos, cap=2)
+    f._merge()
+    w = f.wake
+    c = (gam[:2, None] * pos[:2]).sum(axis=0) / gam[:2].sum()
+    second = (gam[:2] * (0.02**2 + ((pos[:2] - c) ** 2).sum(axis=1))).sum() / gam[:2].sum()
+    assert w.cores[0] ** 2 == pytest.approx(second)
+    np.testing.assert_allclose(w.positions[0], c)
+    assert w.cores[1] == 0.02

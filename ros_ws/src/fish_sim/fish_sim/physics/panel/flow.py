@@ -71,27 +71,31 @@ class Surface:
 
 @dataclass
 class Wake:
-    """Free vortex blobs: positions (M, 2) in m, circulations (M,) in m^2/s, the shedding body, birth step."""
+    """Free vortex blobs: positions (M, 2) in m, circulations (M,) in m^2/s, core radii (M,) in m, the
+    shedding body and the birth step."""
 
     positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     gammas: np.ndarray = field(default_factory=lambda: np.zeros(0))
     source: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
     birth: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    cores: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     def __len__(self):
         return len(self.gammas)
 
-    def append(self, pos, gam, src, birth):
+    def append(self, pos, gam, src, birth, core):
         self.positions = np.vstack([self.positions, np.atleast_2d(pos)])
         self.gammas = np.concatenate([self.gammas, np.atleast_1d(gam)])
         self.source = np.concatenate([self.source, np.atleast_1d(src).astype(int)])
         self.birth = np.concatenate([self.birth, np.atleast_1d(birth).astype(int)])
+        self.cores = np.concatenate([self.cores, np.atleast_1d(core).astype(float)])
 
     def keep(self, mask):
         self.positions = self.positions[mask]
         self.gammas = self.gammas[mask]
         self.source = self.source[mask]
         self.birth = self.birth[mask]
+        self.cores = self.cores[mask]
 
 
 @dataclass
@@ -231,7 +235,6 @@ class PanelFlow:
         body's uniform vortex density taking up minus the shed circulation (Kelvin);
         ``shed=False`` keeps every circulation fixed (initial state).
         """
-        P = self.params
         nb = len(self.bodies)
         start, end, mid, t, n, length, lu, st, bn, bt = self._assemble(kin)
         Nt = len(length)
@@ -239,7 +242,7 @@ class PanelFlow:
         vb = np.vstack([_body_velocity_at(mid[off[b]:off[b + 1]], k.pose, k.velocity) for b, k in enumerate(kin)])
         ext = self.U[None, :] - vb
         if len(self.wake):
-            ext = ext + blob_velocity(mid, self.wake.positions, self.wake.gammas, P.blob_radius)
+            ext = ext + blob_velocity(mid, self.wake.positions, self.wake.gammas, self.wake.cores)
         rhs0 = -(ext * n).sum(axis=1)
         wt0 = (ext * t).sum(axis=1)
         lifting = [b for b in range(nb) if self.bodies[b].lifting]
@@ -422,7 +425,7 @@ class PanelFlow:
                                                np.array([sh["length"]]))
                         u += v[:, 0, :] * (sh["gamma"] / sh["length"])
         if len(self.wake):
-            u += blob_velocity(points, self.wake.positions, self.wake.gammas, self.params.blob_radius)
+            u += blob_velocity(points, self.wake.positions, self.wake.gammas, self.wake.cores)
         return u
 
     def advect(self, dt: float, new_kin: list[Kinematics] | None = None):
@@ -435,7 +438,8 @@ class PanelFlow:
         a deeper one stops the simulation.
         """
         for sh in self._shed:
-            self.wake.append(0.5 * (sh["start"] + sh["end"]), sh["gamma"], sh["body"], self.step_index)
+            self.wake.append(0.5 * (sh["start"] + sh["end"]), sh["gamma"], sh["body"], self.step_index,
+                             self.params.blob_radius)
         self._shed = []
         w = self.wake
         if len(w):
@@ -522,7 +526,8 @@ class PanelFlow:
 
         Blobs are kept in order of birth.  Among the 32 oldest blobs farther than ``merge_distance`` from
         every body (and, in a free stream, downstream of every body) the closest pair is merged (pairs of one sign preferred, distances of mixed pairs
-        counted double) into one blob at the circulation-weighted centre.
+        counted double) into one blob at the circulation-weighted centre whose core radius keeps the pair's
+        second moment of vorticity.
         """
         P = self.params
         w = self.wake
@@ -550,13 +555,17 @@ class PanelFlow:
             i, j = min(cand[a], cand[b]), max(cand[a], cand[b])
             gi, gj = w.gammas[i], w.gammas[j]
             gs = gi + gj
-            if np.sign(gi) == np.sign(gj) and gs != 0.0:
-                pos_new = (gi * w.positions[i] + gj * w.positions[j]) / gs
-            else:
-                ai, aj = abs(gi), abs(gj)
-                pos_new = (ai * w.positions[i] + aj * w.positions[j]) / max(ai + aj, 1e-300)
+            # weights |Gamma|: for a pair of one sign this keeps the first moment sum(Gamma x)
+            wi, wj = abs(gi), abs(gj)
+            ws = max(wi + wj, 1e-300)
+            pos_new = (wi * w.positions[i] + wj * w.positions[j]) / ws
+            # the merged core keeps the pair's second moment of vorticity about the new centre
+            r2i = ((w.positions[i] - pos_new) ** 2).sum()
+            r2j = ((w.positions[j] - pos_new) ** 2).sum()
+            core2 = (wi * (w.cores[i] ** 2 + r2i) + wj * (w.cores[j] ** 2 + r2j)) / ws
             w.positions[i] = pos_new
             w.gammas[i] = gs
+            w.cores[i] = min(np.sqrt(core2), max(P.blob_radius, 0.5 * P.merge_distance))
             mask = np.ones(len(w), dtype=bool)
             mask[j] = False
             w.keep(mask)

@@ -102,27 +102,30 @@ def panel_normal_tangential(points, normals, tangents, start, end, tangent, leng
 
 
 def blob_velocity_reference(points, positions, gammas, delta):
-    """Loop reference: velocity (P, 2) at ``points`` induced by vortex blobs (positions (M, 2), gammas (M,))."""
+    """Loop reference: velocity (P, 2) at ``points`` induced by vortex blobs (positions (M, 2), gammas (M,),
+    core radii ``delta``, a scalar or (M,))."""
     points = np.asarray(points, float)
     out = np.zeros((len(points), 2))
-    d2 = delta * delta
+    d2 = np.broadcast_to(np.asarray(delta, float) ** 2, (len(positions),))
     for p in range(len(points)):
         for k in range(len(positions)):
             dx = points[p][0] - positions[k][0]
             dy = points[p][1] - positions[k][1]
-            f = gammas[k] * _INV2PI / (dx * dx + dy * dy + d2)
+            f = gammas[k] * _INV2PI / (dx * dx + dy * dy + d2[k])
             out[p, 0] -= f * dy
             out[p, 1] += f * dx
     return out
 
 
 def blob_velocity(points, positions, gammas, delta):
-    """Vectorised velocity (P, 2) at ``points`` induced by vortex blobs with core radius ``delta`` (m)."""
+    """Vectorised velocity (P, 2) at ``points`` induced by vortex blobs with core radii ``delta`` (m, a
+    scalar or (M,))."""
     if len(positions) == 0 or len(points) == 0:
         return np.zeros((len(points), 2))
     dx = points[:, 0, None] - positions[None, :, 0]
     dy = points[:, 1, None] - positions[None, :, 1]
-    f = (gammas * _INV2PI)[None, :] / (dx * dx + dy * dy + delta * delta)
+    d2 = np.asarray(delta, float) ** 2
+    f = (gammas * _INV2PI)[None, :] / (dx * dx + dy * dy + (d2[None, :] if d2.ndim else d2))
     return np.column_stack([-(f * dy).sum(axis=1), (f * dx).sum(axis=1)])
 
 

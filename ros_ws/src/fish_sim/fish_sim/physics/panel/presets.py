@@ -26,7 +26,12 @@ def leading_edge(outline: Outline) -> np.ndarray:
 @dataclass
 class ObstacleParams:
     """§5.2: NACA 0018 of unit chord pinned at its leading edge (origin) with spring k and damper c,
-    downstream of a plate of width 0.1 m and height 1 m centred at (-b, d); SI units."""
+    downstream of a plate of width 0.1 m and height 1 m centred at (-b, d); SI units.
+
+    The plate sheds from its two upstream corners, a street at a Strouhal number near 0.15.  Its inviscid
+    vortices are strong (about U_inf^2 dt / 2 each) and hit the weakly sprung foil hard; steps of
+    dt <= 0.005 s at U_inf = 10 m/s keep the blob dynamics resolved.
+    """
 
     b: float = 6.0
     d: float = 0.5
@@ -37,7 +42,7 @@ class ObstacleParams:
     density: float = 1.0
     foil_panels: int = 64
     plate_panels_per_side: int = 10
-    blob_radius: float = 0.05
+    blob_radius: float = 0.1
     max_vortices: int = 150
 
     def __post_init__(self):

@@ -91,12 +91,12 @@ def dphi_dt(flow: PanelFlow, points: np.ndarray, dt: float | None) -> np.ndarray
     points = np.atleast_2d(np.asarray(points, float))
     out = np.zeros(len(points))
     w = flow.wake
-    delta = flow.params.blob_radius
+    delta = w.cores
     if len(w):
         uk = flow.velocity(w.positions)
         dx = points[:, 0, None] - w.positions[None, :, 0]
         dy = points[:, 1, None] - w.positions[None, :, 1]
-        f = (w.gammas / (2 * np.pi))[None, :] / (dx * dx + dy * dy + delta * delta)
+        f = (w.gammas / (2 * np.pi))[None, :] / (dx * dx + dy * dy + (delta * delta)[None, :])
         out -= (f * (-uk[None, :, 0] * dy + uk[None, :, 1] * dx)).sum(axis=1)
     start, _, t, length = flow._panels
     off = flow._offsets
