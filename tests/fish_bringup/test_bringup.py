@@ -16,6 +16,7 @@ from std_srvs.srv import SetBool
 from fish_bringup.executables import resolve_executable
 from fish_bringup.graph_config import GraphConfigError, load_graph, parse_graph
 from fish_bringup.nodes.bringup import compose
+from fish_bringup.reader import bag_info
 from fish_msgs.msg import BodyKinematics
 
 
@@ -95,7 +96,7 @@ def _alive(pid: int) -> bool:
 
 
 def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
-    proc = _bringup("demo", "--timeout", "60")
+    proc = _bringup("demo", "--timeout", "60", "--record", str(tmp_path / "bag"))
     lines, pids = [], {}
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:
@@ -106,15 +107,17 @@ def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
         m = re.search(r"\[bringup\] started (\w+) \(.*pid (\d+)\)", line)
         if m:
             pids[m.group(1)] = int(m.group(2))
-        if "[bringup] graph demo is up" in line:
+        if "[bringup] recording to" in line:
             break
-    assert set(pids) == {"simulator", "gait"}, "".join(lines)
+    assert set(pids) == {"simulator", "gait", "recorder"}, "".join(lines)
     assert all(_alive(p) for p in pids.values())
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, "".join(lines) + out
-    assert "stopped: simulator exit code 0, gait exit code 0" in out
+    assert "stopped: simulator exit code 0, gait exit code 0, recorder exit code 0" in out
     assert not [name for name, pid in pids.items() if _alive(pid)]
+    info = bag_info(tmp_path / "bag")  # finalized by the recorder on the way down
+    assert "/fish/kinematics" in info.topics and "/clock" in info.topics
 
 
 def test_children_go_when_bringup_is_killed(tmp_path):

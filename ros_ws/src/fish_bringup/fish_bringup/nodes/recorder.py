@@ -9,21 +9,26 @@ finalized on SIGINT and SIGTERM; after SIGKILL, `ros2run fish_bringup bag_recove
 from __future__ import annotations
 
 import fnmatch
+import signal
 import time
 from functools import partial
 from pathlib import Path
 
+import rclpy
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import InvalidHandle
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
 
 from fish_bringup.bag import COMPRESSION, BagWriter
 from fish_bringup.nodes.ros_types import message_class, qos_profile, qos_spec, type_hash_text
 from fish_bringup.qos import subscription_qos_for
-from fish_sim.nodes.common import float_param, int_param, spin_node
+from fish_sim.nodes.common import float_param, int_param
 
 DEFAULT_EXCLUDE = ["/rosout", "/parameter_events"]
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 DRAIN_MAX = 100  # messages taken per callback beyond the one the executor delivers
 
 
@@ -151,13 +156,35 @@ class RecorderNode(Node):
 
     def destroy_node(self):
         summary = self.writer.close()
-        # print, not the logger: after a signal the context (and /rosout) is already gone
+        # print, not the logger: at shutdown the context (and /rosout) may already be gone
         print(f"[recorder] bag {summary.folder}: {summary.message_count} messages on {len(summary.topics)} topics")
         return super().destroy_node()
 
 
 def main(args=None) -> None:
-    spin_node(RecorderNode, args)
+    """Spin until SIGINT/SIGTERM, then finalize the bag.
+
+    The signals only set a flag (rclpy's own handlers are off): a KeyboardInterrupt raised in
+    the middle of a write could leave the chunk in progress half-built.
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    previous = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum)) for sig in STOP_SIGNALS}
+    node = None
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
 
 
 if __name__ == "__main__":
