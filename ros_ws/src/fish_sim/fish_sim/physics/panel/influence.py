@@ -122,11 +122,18 @@ def blob_velocity(points, positions, gammas, delta):
     scalar or (M,))."""
     if len(positions) == 0 or len(points) == 0:
         return np.zeros((len(points), 2))
-    dx = points[:, 0, None] - positions[None, :, 0]
-    dy = points[:, 1, None] - positions[None, :, 1]
+    px, py = points[:, 0], points[:, 1]
+    qx, qy = positions[:, 0], positions[:, 1]
+    dx = px[:, None] - qx[None, :]
+    dy = py[:, None] - qy[None, :]
     d2 = np.asarray(delta, float) ** 2
-    f = (gammas * _INV2PI)[None, :] / (dx * dx + dy * dy + (d2[None, :] if d2.ndim else d2))
-    return np.column_stack([-(f * dy).sum(axis=1), (f * dx).sum(axis=1)])
+    inv = 1.0 / (dx * dx + dy * dy + (d2[None, :] if d2.ndim else d2))
+    # sum_k g_k (-dy, dx) inv = (-(y s0 - sy), x s0 - sx) with matrix-vector products only
+    g = gammas * _INV2PI
+    s0 = inv @ g
+    sx = inv @ (g * qx)
+    sy = inv @ (g * qy)
+    return np.column_stack([sy - py * s0, px * s0 - sx])
 
 
 def panel_velocity(points, start, tangent, length, sigma, gamma):
