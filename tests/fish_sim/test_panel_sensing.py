@@ -97,3 +97,25 @@ def test_field_bad_points_are_rejected(heaving):
         heaving.field(np.array([[np.nan, 0.0]]))
     with pytest.raises(ValueError, match="points"):
         heaving.field(np.zeros((3, 3)))
+
+
+def test_steady_surface_pressure_is_bernoulli_and_absolute():
+    al = np.radians(4.0)
+    sim = Simulation([RigidBody(naca4("0012", 1.0, 60))], [Prescribed(0, fixed((0, 0, np.pi)))],
+                     FlowParams(free_stream=(2.0 * np.cos(al), 2.0 * np.sin(al)), density=1.5))
+    s = sim.flow.surfaces[0]
+    p = sim.surface_pressure(0)
+    np.testing.assert_allclose(p, 0.5 * 1.5 * (4.0 - s.w_t**2), atol=1e-3)
+
+
+def test_unsteady_kutta_condition_holds_at_the_trailing_edge():
+    al = np.radians(5.0)
+    sim = Simulation([RigidBody(naca4("0012", 1.0, 40))], [Prescribed(0, fixed((0, 0, np.pi)))],
+                     FlowParams(free_stream=(np.cos(al), np.sin(al))))
+    for _ in range(20):
+        sim.step(0.05)
+        p = sim.surface_pressure(0, absolute=False)
+        assert abs(p[0] - p[-1]) < 1e-9
+    # while the speeds at the two trailing-edge panels still differ (the wake is being shed)
+    s = sim.flow.surfaces[0]
+    assert abs(abs(s.w_t[0]) - abs(s.w_t[-1])) > 1e-4
