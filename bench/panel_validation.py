@@ -41,8 +41,8 @@ def main():
     rms, cl = v.joukowski_errors(v.JOUKOWSKI_PANELS)
     res["joukowski_cp_rms_err"], res["joukowski_cl_rel_err"] = rms, cl
     print(f"Joukowski 12 %, alpha 5 deg, {v.JOUKOWSKI_PANELS} panels: Cp rms error {rms:.3g}, Cl rel. error {cl:.3g}")
-    res["ellipse_added_mass_rel_err"] = v.ellipse_added_mass_error(256)
-    print(f"ellipse a/b = 2, 256 panels: max rel. error of m11, m22, m66 = {res['ellipse_added_mass_rel_err']:.3g}")
+    res["ellipse_added_mass_rel_err"] = v.ellipse_added_mass_error(128)
+    print(f"ellipse a/b = 2, 128 panels: max rel. error of m11, m22, m66 = {res['ellipse_added_mass_rel_err']:.3g}")
     w = v.wagner_case(n_panels=80, dt=0.02, s_max=20.0)
     res["kelvin_max_abs"], res["wagner_max_err"] = w.kelvin_max_abs, w.max_err
     print(f"Wagner (NACA 0004, alpha 2 deg, 80 panels, U dt = c/50): max |L/Linf - phi| = {w.max_err:.3g}, "

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fish_sim.physics.panel.flow import FlowBody, FlowParams, Kinematics, PanelFlow
-from fish_sim.physics.panel.geometry import joukowski, naca4
+from fish_sim.physics.panel.geometry import ellipse, joukowski, naca4
 from fish_sim.physics.panel.kirchhoff import body_operators
 from fish_sim.physics.panel.threads import single_blas_thread
 from fish_sim.physics.panel.validation import circle_cp_error, ellipse_added_mass_error, joukowski_errors
@@ -21,7 +21,7 @@ def test_circle_cp_matches_exact():
 
 
 def test_ellipse_added_mass_matches_exact():
-    assert ellipse_added_mass_error(256) <= 0.02
+    assert ellipse_added_mass_error(64) <= 0.02
 
 
 def test_added_mass_matrix_is_symmetric_positive_definite_and_converges():
@@ -72,3 +72,17 @@ def test_joukowski_cusp_needs_the_tapered_vortex_density():
         gammas.append(-s.gamma * o.vortex_weight)
     exact = 4 * np.pi * joukowski(0.12, 1.0, 80)[1].radius * np.sin(al)
     assert abs(gammas[1] / exact - 1) < 0.01 < abs(gammas[0] / exact - 1)
+
+
+def test_green_identity_and_path_integral_added_masses_converge_to_the_same_matrix():
+    a, b = 1.0, 0.5
+    exact = np.diag([np.pi * b * b, np.pi * a * a, np.pi * (a * a - b * b) ** 2 / 8])
+    errs_green, errs_path = [], []
+    for n in (64, 128):
+        ops = body_operators(ellipse(a, b, n))
+        errs_green.append(np.abs(np.diag(ops.added_mass) / np.diag(exact) - 1).max())
+        errs_path.append(np.abs(np.diag(ops.added_mass_path) / np.diag(exact) - 1).max())
+        np.testing.assert_allclose(ops.added_mass - np.diag(np.diag(ops.added_mass)), 0.0, atol=1e-12)
+    # second order for Green's identity, first order (rotation) for the path integral
+    assert errs_green[1] < 0.001 and errs_green[0] / errs_green[1] > 3.5
+    assert errs_path[1] < 0.03 and 1.7 < errs_path[0] / errs_path[1] < 2.6

@@ -27,10 +27,10 @@ def test_swimmer_is_a_neutrally_buoyant_naca0018():
     m, _, _ = sim.bodies[0].outline.mass_properties(sim.bodies[0].density)
     M = sim.inertia[0].mass
     assert sim.bodies[0].density == sim.flow.params.density
-    # added-mass ratios of a neutrally buoyant NACA 0018: about 6 in heave and 3 in yaw
+    # added-mass ratios of a neutrally buoyant NACA 0018: about 6.4 in heave and 4 in yaw (centroid)
     assert 5.5 < (M[1, 1] - m) / m < 6.8
     i_body = sim.bodies[0].outline.mass_properties(1.0)[2] * sim.bodies[0].density
-    assert 2.9 < (M[2, 2] - i_body) / i_body < 4.2
+    assert 3.8 < (M[2, 2] - i_body) / i_body < 4.4
 
 
 def test_swimmer_settles_on_a_figure_eight_limit_cycle(trajectory):

@@ -3,8 +3,15 @@
 For body-frame rigid velocity components V = (u, v, omega) the no-circulation disturbance potential is
 phi = sum_j V_j phi_j with d(phi_j)/dn = n_j, n_3 = x n_y - y n_x (body frame, origin at the body
 origin).  The added-mass matrix is M_a[i, j] = -rho * closed-integral(phi_j n_i ds) (kg/m, kg, kg m),
-symmetrised.  The surface potential is the path integral of the tangential velocity from panel 0, as in
-§2.3.2; the constant it leaves out does not change integrals against n over a closed polygon.
+symmetrised.
+
+Two surface potentials are kept.  ``kirchhoff_phi`` is the path integral of the tangential velocity of
+the source-panel solution from panel 0, the same operator that gives the flow's surface potential
+(§2.3.2), so that phi - V . phi_K has no Kirchhoff part.  The added-mass matrix itself comes from
+Green's third identity on the surface, (1/2 + D) phi_j = S n_j with constant-strength doublet (D) and
+source (S) panel influences, which converges at second order in the panel size for all three motions;
+the path integral converges at first order for rotation (ellipse m66: -2.3 % at 128 panels against
+-0.06 %).  ``added_mass_path`` keeps the path-integral matrix for comparison.
 """
 
 from __future__ import annotations
@@ -15,7 +22,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from .geometry import Outline
-from .influence import panel_normal_tangential
+from .influence import panel_normal_tangential, panel_potentials
 
 
 def path_potential(ut: np.ndarray, length: np.ndarray) -> np.ndarray:
@@ -45,7 +52,8 @@ class BodyOperators:
     ngen: np.ndarray  # (N, 3) generalized normals
     kirchhoff_ut: np.ndarray  # (N, 3) tangential velocity of the unit Kirchhoff flows
     kirchhoff_phi: np.ndarray  # (N, 3) unit Kirchhoff potentials (path integral from panel 0)
-    added_mass: np.ndarray  # (3, 3) for fluid density 1
+    added_mass: np.ndarray  # (3, 3) for fluid density 1, from Green's identity
+    added_mass_path: np.ndarray  # (3, 3) from the path-integral potentials
     quad_pressure: np.ndarray  # (N, 3, 3): p_i / rho = V^T Q_i V, the Kirchhoff self-quadratic pressure
 
 
@@ -62,7 +70,9 @@ def body_operators(outline: Outline) -> BodyOperators:
     ut = st @ sig
     phi = path_potential(ut, outline.length)
     w = ng * outline.length[:, None]
-    ma = -(w.T @ phi)
+    ma_path = -(w.T @ phi)
+    ma_path = 0.5 * (ma_path + ma_path.T)
+    ma = -(w.T @ green_potentials(outline, ng))
     ma = 0.5 * (ma + ma.T)
     # pressure/rho of the Kirchhoff self-quadratic part: -1/2 |grad phi_K|^2 + v_b . grad phi_K with
     # grad phi_K . n = v_b . n = sum V_j n_j and grad phi_K . t = sum V_j ut_j; v_b . t = sum V_j tb_j
@@ -72,7 +82,24 @@ def body_operators(outline: Outline) -> BodyOperators:
     # p_i = V^T Q_i V with Q_i = -1/2 (ng ng^T + ut ut^T) + (ng ng^T + tb ut^T) sym
     q = -0.5 * (np.einsum("ia,ib->iab", ng, ng) + np.einsum("ia,ib->iab", ut, ut))
     q += np.einsum("ia,ib->iab", ng, ng) + 0.5 * (np.einsum("ia,ib->iab", tb, ut) + np.einsum("ia,ib->iab", ut, tb))
-    return BodyOperators(sn, st, vn @ outline.vortex_shape, vt @ outline.vortex_shape, lu, ng, ut, phi, ma, q)
+    return BodyOperators(sn, st, vn @ outline.vortex_shape, vt @ outline.vortex_shape, lu, ng, ut, phi, ma, ma_path,
+                         q)
+
+
+def green_potentials(outline: Outline, dphi_dn: np.ndarray) -> np.ndarray:
+    """Surface potentials at the panel midpoints of exterior flows with normal derivatives ``dphi_dn``
+    (N, k), from Green's third identity (1/2 + D) phi = S dphi/dn (constant panels, midpoint collocation)."""
+    N = outline.n_panels
+    S, _ = panel_potentials(outline.mid, outline.start, outline.tangent, outline.length)
+    rx = outline.mid[:, 0, None] - outline.start[None, :, 0]
+    ry = outline.mid[:, 1, None] - outline.start[None, :, 1]
+    tx, ty = outline.tangent[None, :, 0], outline.tangent[None, :, 1]
+    ln = outline.length[None, :]
+    x = rx * tx + ry * ty
+    y = ry * tx - rx * ty
+    D = np.arctan2(y * ln, x * (x - ln) + y * y) / (2 * np.pi)
+    np.fill_diagonal(D, 0.0)  # a flat panel does not see itself
+    return np.linalg.solve(0.5 * np.eye(N) + D, S @ dphi_dn)
 
 
 def kirchhoff_coriolis(mass: np.ndarray, vel: np.ndarray) -> np.ndarray:
