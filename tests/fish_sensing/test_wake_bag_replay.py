@@ -1,0 +1,118 @@
+"""Acceptance of issue 8: a recorded wake_tunnel bag replayed through the wake_classifier node gives
+the estimates that the offline classifier gives on the same windows.
+
+The bag is recorded in process: the simulator node runs the wake_tunnel scenario in lockstep and the
+recorder node writes its kinematics. It is then read back and replayed message by message into the
+wake_classifier node running the shipped models.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("fish_msgs.msg")
+
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile, qos_profile_sensor_data  # noqa: E402
+from rclpy.serialization import deserialize_message  # noqa: E402
+
+from fish_msgs.msg import BodyKinematics, TorqueCommand, WakeEstimate  # noqa: E402
+from fish_sensing import wake_cases  # noqa: E402
+from fish_sensing.nodes.wake_classifier import WakeClassifierNode, kinematics_values  # noqa: E402
+from fish_sensing.wake_classifier import WakeClassifier, model_filename, shipped_model_dir  # noqa: E402
+from fish_sensing.wake_window import SampleWindow  # noqa: E402
+
+# The pinned assembly of the wake_tunnel scenario still diverges (see the issue 8 report), so the
+# acceptance runs on the uncoupled head, whose model is shipped.
+CASE = "head_alone"
+PERIODS = 70  # control periods of 0.1 s: 7 s of simulated time, 210 kinematics samples at 30 Hz
+
+
+def record(ros, folder, body_case: str) -> None:
+    from fish_bringup.nodes.recorder import RecorderNode
+    from fish_sim import scenario as scenarios
+    from fish_sim.nodes.simulator import SimulatorNode
+
+    if "wake_tunnel" not in scenarios.names():
+        pytest.fail("the wake_tunnel scenario is not in the registry")
+    sim = ros.add(
+        SimulatorNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("scenario", value="wake_tunnel"),
+                Parameter("time_mode", value="lockstep"),
+                Parameter("control_period", value=0.1),
+                Parameter("wake_tunnel.body_case", value=body_case),
+                Parameter("wake_tunnel.T", value=1.5),
+                Parameter("wake_tunnel.A_deg", value=40.0),
+            ],
+        )
+    )
+    rec = ros.add(
+        RecorderNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("output", value=str(folder)),
+                Parameter("topics", value=["/fish/kinematics"]),
+            ],
+        )
+    )
+    helper = ros.node("wake_bag_driver")
+    cmd = helper.create_publisher(TorqueCommand, "/fish/torque_cmd", QoSProfile(depth=10))
+    assert ros.spin_until(lambda: cmd.get_subscription_count() > 0 and "/fish/kinematics" in rec.subs, timeout=10.0)
+    for _ in range(PERIODS):
+        n = rec.writer.message_count
+        cmd.publish(TorqueCommand(torque=0.0))
+        # wait for the period's three samples to be written: the bag has every sample
+        assert ros.spin_until(lambda n=n: rec.writer.message_count >= n + 3, timeout=30.0, step=0.001)
+    assert not sim.paused, "the wake_tunnel simulation diverged"
+    ros.executor.remove_node(rec)
+    ros.nodes.remove(rec)
+    rec.destroy_node()  # closes the bag
+
+
+def test_replayed_bag_matches_the_offline_classifier(ros, tmp_path):
+    from fish_bringup.reader import read_messages
+
+    case = wake_cases.get(CASE)
+    if not (shipped_model_dir() / model_filename(CASE, "params")).is_file():
+        pytest.fail(f"no shipped model for {CASE} in {shipped_model_dir()}")
+    bag = tmp_path / "wake_bag"
+    record(ros, bag, case.body_case)
+    msgs = [deserialize_message(m.data, BodyKinematics) for m in read_messages(bag, ["/fish/kinematics"], False)]
+    assert len(msgs) >= PERIODS * 3
+    assert np.allclose(np.diff([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs]), 1 / 30.0)
+
+    node = ros.add(WakeClassifierNode(context=ros.context, parameter_overrides=[Parameter("data_case", value=CASE)]))
+    helper = ros.node("wake_bag_player")
+    got = []
+    helper.create_subscription(WakeEstimate, "/fish/wake", got.append, 10)
+    pub = helper.create_publisher(BodyKinematics, "/fish/kinematics", qos_profile_sensor_data)
+    assert ros.spin_until(lambda: pub.get_subscription_count() > 0, timeout=5.0)
+    for m in msgs:
+        n = node.received
+        pub.publish(m)
+        assert ros.spin_until(lambda n=n: node.received > n, timeout=5.0, step=0.001)
+    times = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
+    expected = int((times[-1] - times[149] + 0.5 / 30.0) // 1.0) + 1  # publish_rate 1 Hz, no gaps
+    assert ros.spin_until(lambda: len(got) >= expected, timeout=10.0)
+    assert len(got) == expected
+
+    # Offline: the same windows from the bag, through the library classifier.
+    offline = WakeClassifier.load(CASE)
+    window = SampleWindow(case.n_inputs, offline.window, offline.sample_rate)
+    windows = {}
+    for t, m in zip(times, msgs):
+        window.add(t, kinematics_values(m, case.channels))
+        if window.full:
+            windows[round(window.end_time, 6)] = window.window()
+    for est in got:
+        end = round(est.header.stamp.sec + 1e-9 * est.header.stamp.nanosec, 6)
+        p = offline.predict(windows[end])
+        np.testing.assert_allclose(est.period_probabilities, p.probabilities["T"], rtol=1e-5, atol=1e-7)
+        np.testing.assert_allclose(est.amplitude_probabilities, p.probabilities["A"], rtol=1e-5, atol=1e-7)
+        np.testing.assert_allclose(est.flow_speed_probabilities, p.probabilities["u_inf"], rtol=1e-5, atol=1e-7)
+        np.testing.assert_allclose(est.strouhal_probabilities, p.probabilities["St"], rtol=1e-5, atol=1e-7)
+        assert est.period == p.most_probable("T") and est.strouhal == p.most_probable("St")
