@@ -186,7 +186,7 @@ def main(argv=None) -> int:
     if args.no_minirocket:
         have_sktime, why = False, "--no-minirocket"
 
-    results, mini, timing = {}, {}, None
+    results, mini, timing, timing_case = {}, {}, None, None
     for case in wake_cases.CASE_NAMES:
         try:
             clf = WakeClassifier.load(case, args.models)
@@ -207,8 +207,9 @@ def main(argv=None) -> int:
             t0 = time.perf_counter()
             mini[case] = minirocket(data, test, args.minirocket_train_per_run, seed)
             print(f"{case}: MiniRocket {mini[case]} ({time.perf_counter() - t0:.0f} s)", flush=True)
-        if case == "head_and_tail":
-            timing = inference_ms(clf, test.x[0])
+        if timing is None or case == "head_and_tail":
+            # the two-input case when shipped (the slowest), else the first one
+            timing, timing_case = inference_ms(clf, test.x[0]), case
     if not have_sktime:
         print(f"MiniRocket skipped: {why}", flush=True)
 
@@ -224,6 +225,7 @@ def main(argv=None) -> int:
         "accuracy": accuracy_out,
         "minirocket_accuracy": mini if have_sktime else None,
         "inference_ms_per_window": timing,
+        "inference_data_case": timing_case,
     }
     missing = [c for c in wake_cases.CASE_NAMES if c not in accuracy_out]
     if missing:
@@ -232,7 +234,7 @@ def main(argv=None) -> int:
     if "head_and_tail" in accuracy_out:
         a = accuracy_out["head_and_tail"]
         report["bounds_head_and_tail"] = {h: {"bound": b, "value": a[h], "met": a[h] >= b} for h, b in BOUNDS.items()}
-        if timing is not None:
+        if timing_case == "head_and_tail":
             report["bounds_head_and_tail"]["inference_ms"] = {"bound": 2.0, "value": timing, "met": timing < 2.0}
     report["passive_tail_effect"] = None  # needs the coupled head and the fixed assembly
     if "head" in accuracy_out and "fixed" in accuracy_out:
