@@ -2,7 +2,7 @@
 # Use: ros2run fish_control dpg_policy --ros-args --params-file <share>/fish_control/config/dpg_policy.yaml
 /**:
   ros__parameters:
-    model_path: ""          # "" = the shipped actor (fish_control/models/actor.pt)
+    model_path: ""          # "" = the shipped actor (models/actor.pt, swimmer); sleigh_actor for the sleigh plant
     body_length: 1.0        # [m]; states and targets are fed to the actor in body lengths
     rate: 10.0              # [Hz] command rate (the 0.1 s control period of §2.5)
     trigger: timer          # timer, or pursuit: one command per pursuit sample (simulator lockstep mode)

@@ -281,6 +281,7 @@ def run(config: dict, out: Path, stages=("sleigh", "swimmer"), progress: bool = 
                 "u0_surrogate": res.u0_surrogate,
                 "u0_error": res.u0_error,
                 "rms_residual": res.rms_residual,
+                "run_seconds": len(data.u) * data.dt,
             }
         scores["surrogate_fit"] = fits
         timings["surrogate_fit_s"] = time.monotonic() - t0
@@ -362,6 +363,19 @@ def run(config: dict, out: Path, stages=("sleigh", "swimmer"), progress: bool = 
     return manifest
 
 
+def ship(out: Path) -> None:
+    """Copy the curriculum's actor (and the sleigh-stage actor) with their manifests into fish_control/models."""
+    from fish_control.policy import SLEIGH_ACTOR
+
+    manifest = json.loads((out / "actor.json").read_text())
+    networks.save_actor(networks.load_actor(out / "actor.pt"), SHIPPED_ACTOR, manifest)
+    sleigh_manifest = {k: v for k, v in manifest.items() if k != "stage"} | {
+        "stage": "sleigh",
+        "note": "the actor after the sleigh stages (pre-training and DPG on the sleigh), before the transfer",
+    }
+    networks.save_actor(networks.load_actor(out / "sleigh_actor.pt"), SLEIGH_ACTOR, sleigh_manifest)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--config", default=str(CONFIG))
@@ -369,7 +383,15 @@ def main(argv=None) -> None:
     ap.add_argument("--stages", default="sleigh,swimmer", help="comma list of sleigh, swimmer")
     ap.add_argument("--ship", action="store_true", help="also save the actor into the package (models/actor.pt)")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument(
+        "--ship-from",
+        metavar="DIR",
+        help="only copy DIR/actor.pt (the whole curriculum) and DIR/sleigh_actor.pt, with manifests, into the package",
+    )
     args = ap.parse_args(argv)
+    if args.ship_from:
+        ship(Path(args.ship_from))
+        return
     stages = tuple(s.strip() for s in args.stages.split(",") if s.strip())
     bad = set(stages) - {"sleigh", "swimmer"}
     if bad:

@@ -18,7 +18,19 @@ import torch
 from fish_control.networks import Actor, load_actor
 from fish_control.pure_pursuit import wrap_angle
 
-SHIPPED_ACTOR = Path(__file__).resolve().parent / "models" / "actor.pt"
+MODELS = Path(__file__).resolve().parent / "models"
+SHIPPED_ACTOR = MODELS / "actor.pt"  # the whole curriculum: the swimmer's policy
+SLEIGH_ACTOR = MODELS / "sleigh_actor.pt"  # after the sleigh stages: the policy for the sleigh plant
+
+
+def resolve_model(name: str | Path | None) -> Path:
+    """A model file: None or '' is the shipped actor, a bare name ('sleigh_actor') a shipped model, else a path."""
+    if not name:
+        return SHIPPED_ACTOR
+    p = Path(name)
+    if len(p.parts) == 1 and not p.suffix:
+        return MODELS / f"{p.name}.pt"
+    return p
 
 
 @dataclass(frozen=True)
@@ -39,8 +51,8 @@ class TorquePolicy:
 
     @classmethod
     def load(cls, path: str | Path | None = None, body_length: float = 1.0) -> TorquePolicy:
-        """The actor at path (None or '': the shipped one)."""
-        return cls(load_actor(Path(path) if path else SHIPPED_ACTOR), body_length)
+        """The actor at path (see :func:`resolve_model`)."""
+        return cls(load_actor(resolve_model(path)), body_length)
 
     def decide(self, u: float, omega: float, heading: float, target_heading: float, target_speed: float):
         """Torque for one control period, or zero with the reason."""

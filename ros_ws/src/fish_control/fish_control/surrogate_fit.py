@@ -56,14 +56,22 @@ class FitResult:
 
 
 def sine_forcing_run(env, amplitude: float, duration: float = 100.0) -> tuple[Transitions, np.ndarray]:
-    """Run env (fish_control.envs, batch 1) from rest under tau = A sin t; returns transitions and u(t)."""
+    """Run env (fish_control.envs, batch 1) from rest under tau = A sin t; returns transitions and u(t).
+
+    A plant that diverges (fish_sim.models.SimulationDiverged) ends the run; what came before is kept.
+    """
+    from fish_sim.models import SimulationDiverged
+
     state = env.reset()
     n = int(round(duration / env.dt))
     rows = [state[0]]
     taus = []
     for k in range(n):
         tau = amplitude * np.sin(k * env.dt)
-        state = env.step(np.array([tau]))
+        try:
+            state = env.step(np.array([tau]))
+        except SimulationDiverged:
+            break
         rows.append(state[0])
         taus.append(tau)
     s = np.asarray(rows)

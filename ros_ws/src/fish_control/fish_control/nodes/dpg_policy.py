@@ -29,7 +29,11 @@ class DpgPolicyNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("dpg_policy", namespace=kwargs.pop("namespace", "fish"), **kwargs)
-        self.declare_parameter("model_path", "", text_param("actor file; '' = the shipped actor", read_only=True))
+        self.declare_parameter(
+            "model_path",
+            "",
+            text_param("actor file, or a shipped model's name (sleigh_actor); '' = the shipped actor", read_only=True),
+        )
         self.declare_parameter("body_length", 1.0, float_param("body length [m] (sleigh: 1)", 1e-4, 1e3))
         self.declare_parameter("rate", 10.0, float_param("command rate [Hz] (§2.5: 10)", 0.1, 1000.0, read_only=True))
         self.declare_parameter("trigger", "timer", text_param(f"one of {TRIGGERS}", read_only=True))
