@@ -211,3 +211,27 @@ def test_curriculum_transfer_stage_runs_on_a_registry_plant_and_ships_its_actor(
     assert set(s["surrogate_fit"]) == {"A=1", "A=1.2"}
     rows = (tmp_path / "learning_curve_swimmer_direct.csv").read_text().splitlines()
     assert len(rows) == 1 + 1 + 2 * 2
+
+
+class _DivergingPlant:
+    """A plant whose solver fails on its 8th step, as a panel method does when the wake blows up."""
+
+    batch, body_length, dt = 1, 1.0, 0.1
+
+    def reset(self):
+        self.k = 0
+        return np.zeros((1, 5))
+
+    def step(self, tau):
+        self.k += 1
+        if self.k == 8:
+            raise ValueError("array must not contain infs or NaNs")
+        return np.full((1, 5), 0.1 * self.k)
+
+
+def test_a_diverging_plant_ends_the_episode_and_keeps_what_came_before():
+    actor, _ = networks.make_pair(0)
+    ep = dpg.rollout(_DivergingPlant(), actor, 0.0, 1.0, 50, None)
+    assert ep.rewards.shape == (7, 1) and np.all(np.isfinite(ep.obs))
+    data, u = surrogate_fit.sine_forcing_run(_DivergingPlant(), 1.0, 5.0)
+    assert len(data.u) == 7 and len(u) == 8

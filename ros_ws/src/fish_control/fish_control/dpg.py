@@ -139,7 +139,8 @@ def rollout(
 ) -> Episode:
     """Run the (exploratory) policy on env from rest for `steps` control periods, constant targets.
 
-    A plant that diverges (fish_sim.models.SimulationDiverged) ends the episode early.
+    A plant that diverges ends the episode early: fish_sim.models.SimulationDiverged, or the
+    ValueError / FloatingPointError a solver raises on non-finite numbers.
     """
     from fish_sim.models import SimulationDiverged
 
@@ -157,7 +158,7 @@ def rollout(
         tau = attenuate(a, actor.cfg.tau_max)
         try:
             state = env.step(tau)
-        except SimulationDiverged:
+        except (SimulationDiverged, ValueError, FloatingPointError):
             break
         if not np.all(np.isfinite(state)):
             break

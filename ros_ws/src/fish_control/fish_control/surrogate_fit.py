@@ -70,7 +70,7 @@ def sine_forcing_run(env, amplitude: float, duration: float = 100.0) -> tuple[Tr
         tau = amplitude * np.sin(k * env.dt)
         try:
             state = env.step(np.array([tau]))
-        except SimulationDiverged:
+        except (SimulationDiverged, ValueError, FloatingPointError):  # a solver's non-finite numbers
             break
         rows.append(state[0])
         taus.append(tau)
