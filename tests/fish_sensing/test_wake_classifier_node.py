@@ -58,6 +58,7 @@ def kin(t, rates, names=("head", "tail")):
 
 
 def start(ros, model_dir, **params):
+    params.setdefault("data_case", "head_and_tail")
     overrides = [Parameter("model_dir", value=str(model_dir))] + [Parameter(k, value=v) for k, v in params.items()]
     node = ros.add(WakeClassifierNode(context=ros.context, parameter_overrides=overrides))
     helper = ros.node("wake_test")
@@ -161,5 +162,18 @@ def test_parameters_are_checked(ros, model_dir):
     with pytest.raises(ValueError, match="needs 2 joints"):
         WakeClassifierNode(
             context=ros.context,
-            parameter_overrides=[Parameter("model_dir", value=str(model_dir)), Parameter("joint_names", value="a")],
+            parameter_overrides=[
+                Parameter("model_dir", value=str(model_dir)),
+                Parameter("data_case", value="head_and_tail"),
+                Parameter("joint_names", value="a"),
+            ],
         )
+
+
+def test_defaults_run_the_shipped_models(ros):
+    from fish_sensing.nodes.wake_classifier import DEFAULT_CASE
+
+    node = ros.add(WakeClassifierNode(context=ros.context))
+    assert node.case.name == DEFAULT_CASE
+    shipped = WakeClassifier.load(DEFAULT_CASE)
+    assert node.classifier.labels == shipped.labels and node.classifier.window == 150

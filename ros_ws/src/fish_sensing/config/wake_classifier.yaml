@@ -1,7 +1,8 @@
 # Parameters of the wake_classifier node (fish_sensing/nodes/wake_classifier.py), §4.3.
 /**:
   ros__parameters:
-    data_case: head_and_tail     # head, tail, head_and_tail, fixed, head_alone, tail_alone (§4.1)
+    data_case: head_alone        # head, tail, head_and_tail, fixed, head_alone, tail_alone (§4.1);
+                                 # a case needs its models in model_dir (shipped: head_alone)
     source: kinematics           # kinematics (link_rates / omega) or joint_states
     joint_names: ""              # joint_states source: comma-separated joints, one per channel
     model_dir: ""                # empty: the models shipped in fish_sensing/models

@@ -27,6 +27,9 @@ from fish_sensing.wake_classifier import WakeClassifier
 from fish_sensing.wake_window import Added, SampleWindow
 
 SOURCES = ("kinematics", "joint_states")
+# The data case whose models are shipped: the pinned assembly of the wake_tunnel scenario does not yet
+# simulate stably, so head_and_tail (the best case of §4.4) has no trained model to ship.
+DEFAULT_CASE = "head_alone"
 
 
 def _stamp(t: float) -> Time:
@@ -82,7 +85,7 @@ class WakeClassifierNode(Node):
     def __init__(self, **kwargs):
         super().__init__("wake_classifier", namespace=kwargs.pop("namespace", "fish"), **kwargs)
         self.declare_parameter(
-            "data_case", "head_and_tail", _text_param(f"signals classified: one of {list(wake_cases.CASE_NAMES)}")
+            "data_case", DEFAULT_CASE, _text_param(f"signals classified: one of {list(wake_cases.CASE_NAMES)}")
         )
         self.declare_parameter("source", "kinematics", _text_param(f"input topic: one of {list(SOURCES)}"))
         self.declare_parameter(
