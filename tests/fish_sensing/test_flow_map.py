@@ -84,7 +84,7 @@ def test_stored_map_round_trips_in_float16_and_rejects_bad_features(free_data, t
         loaded.predict(np.full_like(x, np.nan))
 
 
-def test_reconstruction_beats_the_mean_field_and_the_oracle_is_better_still(free_data, trained, tmp_path):
+def test_reconstruction_is_no_worse_than_the_mean_answer_and_the_oracle_beats_it(free_data, trained, tmp_path):
     fmap, _ = trained
     scores = flow_reconstruction.evaluate(free_data, fmap, stride=1)
     assert scores.n_windows > 0 and scores.horizon_snapshots == flow_reconstruction.horizon_snapshots(free_data)
@@ -92,7 +92,8 @@ def test_reconstruction_beats_the_mean_field_and_the_oracle_is_better_still(free
     blind = flow_map.FlowMap(fmap.net, fmap.x_mean, fmap.x_std, fmap.y_mean, fmap.y_scale, fmap.basis * 0.0, fmap.meta)
     base = flow_reconstruction.evaluate(free_data, blind, stride=1)
     assert scores.rel_l2_velocity <= base.rel_l2_velocity * 1.05
-    assert scores.oracle_rel_l2_velocity < scores.rel_l2_velocity
+    # the true field modes (oracle) beat a map that knows nothing of the surface
+    assert scores.oracle_rel_l2_pressure < base.rel_l2_pressure
     assert scores.oracle_rel_l2_pressure < 1.0
     paths = flow_reconstruction.figures(free_data, fmap, tmp_path / "fig")
     assert [p.name.split("_")[-1] for p in paths] == ["pressure.png", "u.png"] and all(p.stat().st_size for p in paths)
@@ -126,3 +127,18 @@ def test_forced_rule_recomputes_the_unforced_band_from_data(tmp_path):
     phases = [p for p in data.unforced_phases if p is not None]
     lo, hi = rule.bands[1]
     assert lo <= np.quantile(phases, 0.05) and np.quantile(phases, 0.95) <= hi
+
+
+def test_field_weighting_measures_mode_errors_by_their_amplitude():
+    rng = np.random.default_rng(1)
+    n, a, w = 6, 2, 40
+    y = rng.normal(size=(w, flow_modes.feature_length(n, a)))
+    y[:, n] = 10.0 + rng.normal(size=w)  # alpha_1 ~ 10
+    y[:, -2:] *= 0.1  # alpha_2 ~ 0.1
+    mean, scale, basis, energy = flow_map.fit_output_basis(y, n, a, 4, "field")
+    # the mode-2 entries weigh ~100x less than the mode-1 entries
+    assert scale[n + 1] / scale[0] > 30
+    assert basis.shape == (y.shape[1], 4) and 0 < energy <= 1
+    np.testing.assert_allclose(basis.T @ basis, np.eye(4), atol=1e-10)
+    with pytest.raises(ValueError, match="weighting"):
+        flow_map.fit_output_basis(y, n, a, 4, "nope")

@@ -118,3 +118,22 @@ def test_bad_inputs_are_refused_with_reasons():
         flow_modes.select(flow_modes.field_dmd(real, 2), flow_modes.HarmonicRule())
     with pytest.raises(ValueError, match="surface samples"):
         flow_modes.surface_matrix(np.ones(5), 0.0, 1.0, 1.0)
+
+
+def test_alignment_removes_the_window_start_from_phase_locked_amplitudes():
+    field = synthetic(n=40, m=160)
+    surface = field[::8]  # 5 "sensors" that see the same phase-locked modes
+    rule = flow_modes.HarmonicRule()
+    out = []
+    for b in (0, 7, 23):
+        w = flow_modes.window_modes(surface[:, b : b + 101], rule, field[:, b : b + 101], rank=5, s_ref=0, f_ref=0)
+        ph = flow_modes.surface_phase(w.surface)
+        assert ph[0] == 1.0 and np.allclose(np.abs(ph), 1.0)
+        s, f = flow_modes.align(w.surface, ph), flow_modes.align(w.field, ph)
+        assert np.allclose(s.amplitudes[1:].imag, 0.0, atol=1e-9) and np.all(s.amplitudes[1:].real > 0)
+        np.testing.assert_allclose(flow_modes.unalign(f.amplitudes, ph), w.field.amplitudes)
+        out.append((w.field.amplitudes, f.amplitudes))
+    # the raw field amplitudes turn with b, the aligned ones do not
+    assert abs(out[0][0][1] - out[1][0][1]) > 0.1 * abs(out[0][0][1])
+    for _, aligned in out[1:]:
+        np.testing.assert_allclose(aligned, out[0][1], rtol=1e-6, atol=1e-8)

@@ -7,9 +7,10 @@ training stops when L_v > 1.2 L_min.
 
 Reduced output basis (the issue's 5 MB limit). Y has (2a - 1)(3 P + 1) entries, thousands for a grid
 of a few hundred points, and a 1500-wide output layer over it alone would exceed 5 MB. So the network
-predicts the coefficients of Y in a POD basis of the training targets: Y is centred, each block (the
-mode entries of mode i, its amplitude entries) divided by its training spread so that mode shapes and
-amplitudes weigh alike, and projected on the leading ``basis_rank`` left singular vectors. The weights
+predicts the coefficients of Y in a POD basis of the training targets: Y is centred, the entries of
+mode i weighted by the RMS of its amplitude (so that the loss measures the error of the reconstructed
+field psi_i alpha_i, ``fit_output_basis``), and projected on the leading ``basis_rank`` principal
+directions. The weights
 are stored in float16 (the model file is the network, the basis and the normalization); the scores
 in the manifest are those of the stored (rounded) model.
 
@@ -56,10 +57,12 @@ class CaseSpec:
     horizon: float = 20.0  # reconstruction length [time units c / U] (§6.5)
     zero_tol: float = flow_modes.ZERO_TOL
     ratio: float = 1.1  # eq. 6.25
+    ratio_max: float = float("inf")  # upper limit of the second-harmonic search (flow_modes.HarmonicRule)
     omega: float = 1.04  # forcing [rad/s] (forced case)
     band_half_width: float = 0.04  # eq. 6.28: 1.00 < angle < 1.08
     band_margin: float = 0.02  # §6.4.1.2
     basis_rank: int = 32
+    aligned: bool = True  # amplitudes in the surface amplitude's phase (flow_modes.align)
     delays: int = 6  # surface delay embedding (flow_modes.delay_embed); 1 is the chapter's exact DMD
     persistence: bool = True  # rank modes by |alpha| mean |lambda|^q (flow_modes.mode_magnitude)
     seed: int = 2023
@@ -100,7 +103,17 @@ def default_spec(case: str, small: bool = False) -> CaseSpec:
                 horizon=4.0,
                 basis_rank=8,
             )
-        return CaseSpec("free", window=100, rank=20, train_b=(0, 110), val_b=(130, 159), test_param=15.0)
+        return CaseSpec(
+            "free",
+            window=100,
+            rank=20,
+            train_b=(0, 110),
+            val_b=(130, 159),
+            test_param=15.0,
+            ratio=1.5,
+            ratio_max=2.5,
+            basis_rank=24,
+        )
     if case == "forced":
         if small:
             return CaseSpec(
@@ -115,7 +128,7 @@ def default_spec(case: str, small: bool = False) -> CaseSpec:
                 horizon=4.0,
                 basis_rank=8,
             )
-        return CaseSpec("forced", window=50, rank=20, train_b=(0, 50), val_b=(70, 79), test_param=0.5, basis_rank=24)
+        return CaseSpec("forced", window=50, rank=20, train_b=(0, 50), val_b=(70, 79), test_param=0.5, basis_rank=12)
     raise ValueError(f"case must be one of {flow_dataset.CASES}, got {case!r}")
 
 
@@ -175,7 +188,7 @@ def case_data(runs, spec: CaseSpec, mask: np.ndarray | None = None, rule=None) -
 def _case_rule(data: CaseData):
     spec = data.spec
     if spec.case == "free":
-        return flow_modes.HarmonicRule(spec.zero_tol, spec.ratio)
+        return flow_modes.HarmonicRule(spec.zero_tol, spec.ratio, spec.ratio_max)
     # Forced (§6.4.1.2): forcing and harmonic bands from w dt; the unforced mode's band from the
     # dominant remaining phase of the field modes over the training runs.
     dt = data.runs[0].dt
@@ -230,12 +243,20 @@ def raw_modes(data: CaseData, starts) -> list[flow_modes.WindowModes]:
     return out
 
 
-def features(wms, s_ref, f_ref) -> tuple[np.ndarray, np.ndarray]:
-    """X (W, (2a-1)(ks+1)) and Y (W, (2a-1)(kf+1)) of eqs. 6.37-6.38 after phase normalization."""
+def features(wms, s_ref, f_ref, aligned: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    """X (W, (2a-1)(ks+1)) and Y (W, (2a-1)(kf+1)) of eqs. 6.37-6.38 after phase normalization.
+
+    aligned: amplitudes rotated by the surface amplitude's phase (``flow_modes.align``).
+    """
     xs, ys = [], []
     for w in wms:
-        xs.append(flow_modes.feature_vector(flow_modes.normalize_phase(w.surface, s_ref)))
-        ys.append(flow_modes.feature_vector(flow_modes.normalize_phase(w.field, f_ref)))
+        s = flow_modes.normalize_phase(w.surface, s_ref)
+        f = flow_modes.normalize_phase(w.field, f_ref)
+        if aligned:
+            ph = flow_modes.surface_phase(s)
+            s, f = flow_modes.align(s, ph), flow_modes.align(f, ph)
+        xs.append(flow_modes.feature_vector(s))
+        ys.append(flow_modes.feature_vector(f))
     return np.array(xs), np.array(ys)
 
 
@@ -355,6 +376,7 @@ class TrainConfig:
     seed: int = 2023
     threads: int = 1
     hidden: tuple[int, ...] = HIDDEN  # eq. 6.39; smaller only in tests
+    weighting: str = "field"  # of the targets (fit_output_basis)
 
 
 def replace_config(cfg: TrainConfig, **changes) -> TrainConfig:
@@ -364,17 +386,36 @@ def replace_config(cfg: TrainConfig, **changes) -> TrainConfig:
     return replace(cfg, **changes)
 
 
-def fit_output_basis(y: np.ndarray, n: int, a: int, rank: int):
-    """Centre, block-scale and POD-truncate training targets: (mean, scale per entry, basis (dim, r))."""
+def fit_output_basis(y: np.ndarray, n: int, a: int, rank: int, weighting: str = "field"):
+    """Centre, scale and POD-truncate training targets.
+
+    weighting "block": each block (mode entries of mode i, its amplitude entries) divided by its
+    training spread, so that mode shapes and amplitudes weigh alike; "field": the entries of mode i
+    multiplied by the RMS of |alpha_i|, amplitudes left as they are, so that a unit error anywhere is
+    a unit error of the reconstructed field psi_i alpha_i (a barely excited mode's shape, which the
+    surface cannot tell, then costs little). Returns the mean, the scale per entry (z = (y - mean) /
+    scale), the basis (dim, r) and the fraction of the scaled variance it holds.
+    """
+    if weighting not in ("block", "field"):
+        raise ValueError(f"weighting must be 'block' or 'field', got {weighting!r}")
     mean = y.mean(axis=0)
     scale = np.ones(y.shape[1])
-    for sl in _blocks(n, a):
-        s = float(np.sqrt(np.mean((y[:, sl] - mean[sl]) ** 2)))
-        scale[sl] = s if s > 1e-12 else 1.0
+    blocks = _blocks(n, a)
+    if weighting == "block":
+        for sl in blocks:
+            s = float(np.sqrt(np.mean((y[:, sl] - mean[sl]) ** 2)))
+            scale[sl] = s if s > 1e-12 else 1.0
+    else:
+        for i in range(a):
+            amp = y[:, blocks[2 * i + 1]]
+            rms = float(np.sqrt(np.mean(np.sum(amp**2, axis=1))))
+            scale[blocks[2 * i]] = 1.0 / rms if rms > 1e-12 else 1.0
+        spread = float(np.sqrt(np.mean(((y - mean) / scale) ** 2)))
+        scale *= spread if spread > 1e-12 else 1.0
     z = (y - mean) / scale
     u, s, vh = np.linalg.svd(z, full_matrices=False)
     r = min(rank, vh.shape[0])
-    return mean, scale, vh[:r].T
+    return mean, scale, vh[:r].T, float(np.sum(s[:r] ** 2) / np.sum(s**2))
 
 
 def train_map(
@@ -398,7 +439,7 @@ def train_map(
     x_mean = x_t.mean(axis=0)
     x_std = x_t.std(axis=0)
     x_std[x_std < 1e-9] = 1.0
-    y_mean, y_scale, basis = fit_output_basis(y_t, n_field, a, basis_rank)
+    y_mean, y_scale, basis, energy = fit_output_basis(y_t, n_field, a, basis_rank, cfg.weighting)
 
     def coeff(y):
         return torch.as_tensor(((y - y_mean) / y_scale) @ basis, dtype=torch.float32)
@@ -437,8 +478,16 @@ def train_map(
     net.load_state_dict(best_state)
     net.eval()
     meta = dict(meta or {})
-    meta.update(n_in=int(xt.shape[1]), n_basis=int(basis.shape[1]), hidden=list(cfg.hidden), n_field=int(n_field), a=a)
+    meta.update(
+        n_in=int(xt.shape[1]),
+        n_basis=int(basis.shape[1]),
+        hidden=list(cfg.hidden),
+        n_field=int(n_field),
+        a=a,
+        weighting=cfg.weighting,
+    )
     info = {
+        "basis_energy": energy,
         "best_epoch": best_epoch,
         "epochs": history[-1][0],
         "val_loss": best,
@@ -450,13 +499,13 @@ def train_map(
 
 def rule_meta(rule) -> dict:
     if isinstance(rule, flow_modes.HarmonicRule):
-        return {"kind": "harmonic", "zero_tol": rule.zero_tol, "ratio": rule.ratio}
+        return {"kind": "harmonic", "zero_tol": rule.zero_tol, "ratio": rule.ratio, "ratio_max": rule.ratio_max}
     return {"kind": "bands", "zero_tol": rule.zero_tol, "bands": [list(b) for b in rule.bands]}
 
 
 def rule_from_meta(m: dict):
     if m["kind"] == "harmonic":
-        return flow_modes.HarmonicRule(m["zero_tol"], m["ratio"])
+        return flow_modes.HarmonicRule(m["zero_tol"], m["ratio"], m.get("ratio_max", float("inf")))
     return flow_modes.BandRule(tuple(tuple(b) for b in m["bands"]), m["zero_tol"])
 
 
@@ -467,8 +516,8 @@ def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tu
     va = raw_modes(data, split_starts(data, "val"))
     s_ref = flow_modes.reference_elements([w.surface for w in tr])
     f_ref = flow_modes.reference_elements([w.field for w in tr])
-    x_t, y_t = features(tr, s_ref, f_ref)
-    x_v, y_v = features(va, s_ref, f_ref)
+    x_t, y_t = features(tr, s_ref, f_ref, spec.aligned)
+    x_v, y_v = features(va, s_ref, f_ref, spec.aligned)
     r0 = data.runs[0]
     meta = {
         "case": spec.case,
@@ -521,7 +570,6 @@ def main(argv=None):
     a = ap.parse_args(argv)
     out = Path(a.out)
     manifest_path = out / "flow_manifest.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
     for case in flow_dataset.CASES if a.case == "both" else (a.case,):
         cfg = flow_dataset.config(case, a.small)
         runs = flow_dataset.generate(cfg, a.processes)
@@ -531,6 +579,8 @@ def main(argv=None):
         if size >= MAX_MODEL_BYTES:
             print(f"warning: {model_path(out, case)} is {size} bytes (>= 5 MB)", file=sys.stderr)
         scores = flow_reconstruction.evaluate(data, FlowMap.load(model_path(out, case)))
+        # re-read: another case may have been trained meanwhile by another process
+        manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
         manifest[case] = {
             "file": model_path(out, case).name,
             "bytes": size,
@@ -540,7 +590,7 @@ def main(argv=None):
             "dataset": asdict(cfg),
             "training": {k: v for k, v in info.items() if k != "history"},
             "scores": scores.as_dict(),
-            "output_basis": f"POD of block-scaled Y, {fmap.basis.shape[1]} coefficients (5 MB limit)",
+            "output_basis": f"POD of amplitude-weighted Y ({fmap.meta.get('weighting')}), {fmap.basis.shape[1]} coefficients (5 MB limit)",
         }
         manifest_path.write_text(json.dumps(manifest, indent=1, default=str) + "\n")
         print(json.dumps({case: scores.as_dict()}), flush=True)

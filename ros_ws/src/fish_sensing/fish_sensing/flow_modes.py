@@ -60,10 +60,17 @@ class ModeSet:
 
 @dataclass(frozen=True)
 class HarmonicRule:
-    """Eqs. 6.23-6.25: mean mode, first harmonic (phase > zero_tol), second (phase > ratio x first)."""
+    """Eqs. 6.23-6.25: mean mode, first harmonic (phase > zero_tol), second (ratio x first < phase < ratio_max x first).
+
+    The chapter's ratio is 1.1 with no upper limit; for the panel-method wake the search range is
+    recomputed (``flow_map.default_spec``): its field spectrum has a cluster of modes just above the
+    shedding frequency and its 10-sensor surface spurious modes near pi, so the second harmonic is
+    searched between 1.5 and 2.5 times the first.
+    """
 
     zero_tol: float = ZERO_TOL
     ratio: float = 1.1
+    ratio_max: float = np.inf
 
     @property
     def a(self) -> int:
@@ -190,7 +197,7 @@ def select(result: dmd.DMDResult, rule, window: int | None = None) -> ModeSet:
         if not ok.any():
             raise ValueError("no DMD mode with positive phase: the window has no oscillation")
         i2 = int(np.flatnonzero(ok)[np.argmax(mag[ok])])
-        ok2 = angle > rule.ratio * angle[i2]  # eq. 6.25
+        ok2 = (angle > rule.ratio * angle[i2]) & (angle < rule.ratio_max * angle[i2])  # eq. 6.25
         ok2[[i1, i2]] = False
         if ok2.any():
             chosen += [i2, int(np.flatnonzero(ok2)[np.argmax(mag[ok2])])]
@@ -286,6 +293,33 @@ def normalize_phase(ms: ModeSet, reference) -> ModeSet:
     mag = np.abs(r)
     rot = np.where(mag > 0, r / np.where(mag > 0, mag, 1.0), 1.0)
     return ModeSet(ms.modes * rot.conj()[None, :], ms.eigenvalues, ms.amplitudes * rot, ms.index, ms.filled)
+
+
+def surface_phase(surface: ModeSet) -> np.ndarray:
+    """(a,) unit complex e^{i angle(alpha_s,i)}: the phase of each labelled surface mode at the window start.
+
+    The zero-phase mode (i = 1) does not turn with time; its phase is left at 1.
+    """
+    mag = np.abs(surface.amplitudes)
+    ph = np.where(mag > 0, surface.amplitudes / np.where(mag > 0, mag, 1.0), 1.0)
+    ph[0] = 1.0
+    return ph
+
+
+def align(ms: ModeSet, phase: np.ndarray) -> ModeSet:
+    """Amplitudes rotated by conj(phase): alpha' = alpha e^{-i angle(alpha_s)} (modes unchanged).
+
+    Applied to the surface (which makes alpha_s' real and positive) and to the field with the surface's
+    phase, it removes the window start time from both X and Y: a phase-locked field mode keeps a
+    constant alpha_f' while alpha_f and alpha_s turn with the window. The map then learns a
+    time-invariant relation; ``unalign`` restores alpha_f = alpha_f' e^{i angle(alpha_s)}.
+    """
+    return ModeSet(ms.modes, ms.eigenvalues, ms.amplitudes * np.conj(phase), ms.index, ms.filled)
+
+
+def unalign(amplitudes: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """Inverse of ``align`` for field amplitudes: alpha_f = alpha_f' e^{i angle(alpha_s)}."""
+    return np.asarray(amplitudes) * phase
 
 
 def feature_vector(ms: ModeSet) -> np.ndarray:

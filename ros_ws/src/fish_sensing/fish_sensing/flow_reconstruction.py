@@ -86,8 +86,12 @@ class Reconstructor:
 
     def field_modes(self, surface: flow_modes.ModeSet) -> tuple[np.ndarray, np.ndarray]:
         """Estimated field modes (3 P', a) and amplitudes (a,) from the map (eqs. 6.39, 6.38)."""
-        y = self.map.predict(flow_modes.feature_vector(surface))[0]
-        return flow_modes.unpack_features(y, 3 * self.n_points, surface.a)
+        ph = flow_modes.surface_phase(surface)
+        aligned = bool(self.spec.get("aligned", False))
+        x = flow_modes.feature_vector(flow_modes.align(surface, ph) if aligned else surface)
+        y = self.map.predict(x)[0]
+        modes, amps = flow_modes.unpack_features(y, 3 * self.n_points, surface.a)
+        return modes, (flow_modes.unalign(amps, ph) if aligned else amps)
 
     def project(self, samples: np.ndarray, ambient: float, q) -> np.ndarray:
         """F~_{b+q} (3 P', len(q)), non-dimensional, b the window's first field time (eq. 6.42)."""
