@@ -7,6 +7,7 @@ modes of the same windows) does the same. Reported per case (keys ``free``, ``fo
   rel_l2_pressure, rel_l2_velocity                 ||F - F~|| / ||F|| of the reconstruction [-]
   oracle_rel_l2_pressure, oracle_rel_l2_velocity   the same for the oracle [-]
   within_bound                                     reconstruction <= 1.5 x oracle (forced), 2 x (free), both fields
+  mean_answer_rel_l2_*                             a map that always answers the training mean of Y
 and figures like Figs. 6.9-6.12 under out/figures/flow/ (true vs reconstructed pressure and u at
 t0, t0 + 10, t0 + 20). The datasets are generated (and cached under out/datasets/flow/) if missing.
 Last line: one JSON object.
@@ -51,6 +52,12 @@ def main(argv=None) -> dict:
         data = flow_map.case_data(runs, spec, mask=fmap.meta["mask"], rule=flow_map.rule_from_meta(fmap.meta["rule"]))
         t1 = time.time()
         s = flow_reconstruction.evaluate(data, fmap)
+        # the map that always answers the training mean of Y (in the aligned phase frame): what the
+        # network adds beyond it is the difference
+        blind = flow_map.FlowMap(
+            fmap.net, fmap.x_mean, fmap.x_std, fmap.y_mean, fmap.y_scale, fmap.basis * 0, fmap.meta
+        )
+        mean_answer = flow_reconstruction.evaluate(data, blind)
         figs = flow_reconstruction.figures(data, fmap, Path(a.figures))
         ok = (
             s.rel_l2_pressure <= BOUND[case] * s.oracle_rel_l2_pressure
@@ -58,6 +65,8 @@ def main(argv=None) -> dict:
         )
         out[case] = {
             **{k: round(v, 4) if isinstance(v, float) else v for k, v in s.as_dict().items()},
+            "mean_answer_rel_l2_pressure": round(mean_answer.rel_l2_pressure, 4),
+            "mean_answer_rel_l2_velocity": round(mean_answer.rel_l2_velocity, 4),
             "bound": BOUND[case],
             "within_bound": bool(ok),
             "test_param": spec.test_param,
