@@ -14,6 +14,14 @@ directions. The weights
 are stored in float16 (the model file is the network, the basis and the normalization); the scores
 in the manifest are those of the stored (rounded) model.
 
+Amplitude alignment (``CaseSpec.aligned``, on by default). After eqs. 6.31-6.32 the amplitudes of the
+oscillating modes still turn with the window start b, surface and field alike. Both are rotated by
+the phase of the surface amplitude of the same labelled mode (``flow_modes.align``), so X and Y no
+longer depend on b for a phase-locked flow, and the phase is put back after the map
+(``flow_modes.unalign``). Without it, the map over these few windows learned nothing beyond the mean
+of Y, whose oscillating amplitudes average to zero. With it, the training mean of Y is already a good
+answer; ``bench/flow_eval.py`` reports that baseline next to the map.
+
 Splits (§6.4.4): the training windows start at b in ``train_b`` in every run but the test one, 20 per
 run drawn with the seed; validation windows at b in ``val_b``, 5 per run; the test run (U* = 15 for
 the free case, A = 0.5 for the forced) is never seen in training.
