@@ -2,7 +2,8 @@
 
     python bench/control_eval.py [--actor PATH] [--plant sleigh|swim] [--path FILE ...] [--out DIR]
 
-Measured here, with the actor (default: the shipped fish_control/models/actor.pt):
+Measured here, with the shipped actors (fish_control/models/actor.pt: the whole curriculum;
+sleigh_actor.pt: after the sleigh stages, used for tracking on the sleigh plant):
 - path tracking (Fig. 2.9) with pure pursuit (d = 10 BL) on the line, the sinusoid and the circle of
   fish_control.paths, and on any --path file (CSV x,y,speed or YAML, in body lengths):
   cross_track_mean_bl, cross_track_max_bl, speed_err_mean (mean |u - u_t| [BL/s]);
@@ -29,7 +30,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from fish_control import curriculum, envs, paths, tracking  # noqa: E402
-from fish_control.policy import SHIPPED_ACTOR, TorquePolicy  # noqa: E402
+from fish_control.policy import SHIPPED_ACTOR, SLEIGH_ACTOR, TorquePolicy, resolve_model  # noqa: E402
 
 
 def make_plant(plant: str, body_length: float, seed: int):
@@ -40,7 +41,12 @@ def make_plant(plant: str, body_length: float, seed: int):
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--actor", default=str(SHIPPED_ACTOR))
+    ap.add_argument("--actor", default=str(SHIPPED_ACTOR), help="actor of the swimmer numbers (the curriculum's)")
+    ap.add_argument(
+        "--track-actor",
+        default="",
+        help="actor for path tracking; default: the shipped sleigh_actor on the sleigh plant, else --actor",
+    )
     ap.add_argument("--plant", default="sleigh", help="registry scenario to track paths on (sleigh or swim)")
     ap.add_argument("--body-length", type=float, default=1.0, help="[m] body length of the plant (swimmer chord)")
     ap.add_argument("--path", action="append", default=[], help="extra path file(s) to score")
@@ -55,12 +61,23 @@ def main(argv=None) -> dict:
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {}
     scores = manifest.get("scores", {})
     policy = TorquePolicy.load(actor_path)
-    result: dict = {"actor": str(actor_path), "actor_stage": manifest.get("stage"), "plant": args.plant}
+    track_path = (
+        resolve_model(args.track_actor)
+        if args.track_actor
+        else (SLEIGH_ACTOR if args.plant == "sleigh" else actor_path)
+    )
+    track_policy = TorquePolicy.load(track_path)
+    result: dict = {
+        "actor": str(actor_path),
+        "actor_stage": manifest.get("stage"),
+        "plant": args.plant,
+        "track_actor": str(track_path),
+    }
 
     tracks = {}
     refs = [paths.builtin(n) for n in ("line", "sinusoid", "circle")] + [paths.load(f) for f in args.path]
     for ref in refs:
-        tr = tracking.track(make_plant(args.plant, args.body_length, args.seed), policy, ref, args.sight_horizon)
+        tr = tracking.track(make_plant(args.plant, args.body_length, args.seed), track_policy, ref, args.sight_horizon)
         tracks[ref.name] = (ref, tr)
         result[ref.name] = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in tr.scores.items()}
 
@@ -75,6 +92,10 @@ def main(argv=None) -> dict:
         )
         result["swimmer_reward_per_step_curriculum"] = float(np.mean([v[1] for v in ev.values()]))
         result["swimmer_reward_per_step_curriculum_by_speed"] = {f"{k:g}": v[1] for k, v in ev.items()}
+        # A swimmer that diverges ends its episode early: say how long each one lasted.
+        result["swimmer_eval_seconds_by_speed"] = {
+            f"{k:g}": round(0.1 * v[0] / v[1], 1) if v[1] else None for k, v in ev.items()
+        }
     else:
         result["swimmer_reward_per_step_curriculum"] = None
     result["swimmer_reward_per_step_direct"] = scores.get("swimmer_reward_per_step_direct")

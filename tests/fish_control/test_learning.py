@@ -81,7 +81,8 @@ def test_pretraining_fits_the_gait_of_eq_2_12_and_is_seeded():
     obs, taus = pretrain.gait_dataset(env)
     assert obs.shape == (1000, 4) and np.allclose(taus[:3], pretrain.gait_torque(np.arange(3) * 0.1, obs[:3, 2]))
     actor, _ = networks.make_pair(0)
-    before = torch.mean((actor(torch.as_tensor(obs, dtype=torch.float32)) - torch.as_tensor(taus)) ** 2)
+    with torch.no_grad():
+        before = torch.mean((actor(torch.as_tensor(obs, dtype=torch.float32)) - torch.as_tensor(taus)) ** 2)
     losses = pretrain.pretrain(actor, obs, taus, pretrain.PretrainConfig(epochs=20))
     assert losses[-1] < losses[0] and losses[-1] < float(before)
     actor2, _ = networks.make_pair(0)

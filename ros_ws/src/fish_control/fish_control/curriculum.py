@@ -368,6 +368,11 @@ def ship(out: Path) -> None:
     from fish_control.policy import SLEIGH_ACTOR
 
     manifest = json.loads((out / "actor.json").read_text())
+    manifest["reproduce"] = [
+        f"python -m fish_control.curriculum --out {out} --stages sleigh",
+        f"python -m fish_control.curriculum --out {out} --stages swimmer",
+        f"python -m fish_control.curriculum --ship-from {out}",
+    ]
     networks.save_actor(networks.load_actor(out / "actor.pt"), SHIPPED_ACTOR, manifest)
     sleigh_manifest = {k: v for k, v in manifest.items() if k != "stage"} | {
         "stage": "sleigh",
