@@ -76,4 +76,5 @@ def test_closed_loop_tracks_the_sinusoid_like_the_offline_evaluation(ros):
     offline = tracking.track(envs.ScenarioEnv("sleigh", {"preset": "low_speed"}), TorquePolicy.load(SLEIGH_ACTOR), ref)
     assert offline.completed
     mean_ros, mean_off = float(np.mean(np.abs(cte_ros))), offline.scores["cross_track_mean_bl"]
+    print(f"closed loop: mean |cross-track| {mean_ros:.4f} BL in ROS, {mean_off:.4f} BL offline")
     assert abs(mean_ros - mean_off) <= 0.2 * mean_off, (mean_ros, mean_off)

@@ -124,7 +124,7 @@ def train_stage(
     curve = StageCurve(name)
     first = evaluate(actor)
     best = (float(np.mean(list(first.values()))), networks.copy_actor(actor), networks.copy_critic(critic), 0)
-    curve.rows.append({"iteration": 0, **{f"eval_{k:g}": v for k, v in first.items()}})
+    curve.rows.append({"iteration": 0, **{f"eval_{k:g}": v for k, v in first.items()}, "eval_mean": best[0]})
     at = {}
     if 0 in checkpoints:
         at[0] = first
