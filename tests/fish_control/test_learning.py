@@ -236,3 +236,20 @@ def test_a_diverging_plant_ends_the_episode_and_keeps_what_came_before():
     assert ep.rewards.shape == (7, 1) and np.all(np.isfinite(ep.obs))
     data, u = surrogate_fit.sine_forcing_run(_DivergingPlant(), 1.0, 5.0)
     assert len(data.u) == 7 and len(u) == 8
+
+
+def test_mirrored_transitions_are_valid_sleigh_transitions():
+    # Reflect a trajectory: the mirrored initial state under the mirrored torques gives the mirrored states.
+    env = envs.SleighBatchEnv(LOW, 1)
+    actor, _ = networks.make_pair(2)
+    ep = dpg.rollout(env, actor, 0.4, 1.0, 30, dpg.Exploration("gaussian", 0.0, 0.5), np.random.default_rng(3))
+    buf = dpg.ReplayBuffer(100)
+    buf.add(ep, mirror=True)
+    assert buf.n == 60
+    s, a, s1 = buf.s[30:60], buf.a[30:60], buf.s1[30:60]
+    assert np.allclose(s[:, [1, 2]], -ep.obs[:, 0, [1, 2]], atol=1e-6) and np.allclose(a, -ep.actions[:, 0], atol=1e-6)
+    mirrored = envs.SleighBatchEnv(LOW, 1)
+    mirrored.reset()
+    for k in range(30):
+        state = mirrored.step(-ep.torques[k])
+        assert np.allclose(state[0, 3:], s1[k, :2], atol=1e-5)  # (u, omega) of the stored mirrored next state

@@ -74,6 +74,9 @@ class DPGConfig:
     adam_eps: float = 1e-7
     schedule: tuple[tuple[int, float, float], ...] = SEED_SCHEDULE
     heading_range: float = 1.0  # theta_target ~ U(-h, h) per trajectory [rad]
+    # Also store each transition mirrored (omega, theta_e, a -> -omega, -theta_e, -a): the plant is
+    # symmetric under reflection, so this is a valid transition, and it keeps the critic unbiased.
+    mirror: bool = False
 
     def __post_init__(self) -> None:
         for name in ("updates_per_batch", "trajectories_per_batch", "episode_steps", "sample_size", "minibatch"):
@@ -188,8 +191,16 @@ class ReplayBuffer:
         self.n = 0
         self._next = 0
 
-    def add(self, ep: Episode) -> None:
+    def add(self, ep: Episode, mirror: bool = False) -> None:
         s, a, r, s1 = (x.reshape(-1, *x.shape[2:]) for x in (ep.obs, ep.actions, ep.rewards, ep.next_obs))
+        if mirror:
+            flip = np.array([1.0, -1.0, -1.0, 1.0])
+            s, a, r, s1 = (
+                np.concatenate((s, s * flip)),
+                np.concatenate((a, -a)),
+                np.concatenate((r, r)),
+                np.concatenate((s1, s1 * flip)),
+            )
         for i in range(len(a)):
             j = self._next
             self.s[j], self.a[j], self.r[j], self.s1[j] = s[i], a[i], r[i], s1[i]
@@ -264,7 +275,7 @@ class DPGTrainer:
             u_t = self.rng.uniform(lo, hi, B)
             theta_t = self.rng.uniform(-cfg.heading_range, cfg.heading_range, B)
             ep = rollout(env, self.actor, theta_t, u_t, cfg.episode_steps, cfg.exploration, self.rng)
-            self.buffer.add(ep)
+            self.buffer.add(ep, cfg.mirror)
             self.trajectories += B
             rewards.append(ep.episode_reward)
         self._explore_reward = float(np.mean(np.concatenate(rewards)))
