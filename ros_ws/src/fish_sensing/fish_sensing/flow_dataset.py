@@ -34,8 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
+from fish_sim.models import P_ATM, pressure_sample  # absolute pressure, as the scenarios report it
+
 CASES = ("free", "forced")
-P_ATM = 101325.0  # ambient static pressure [Pa] of the forced case's lateral line (as the scenarios use)
 
 
 @dataclass(frozen=True)
@@ -281,7 +282,7 @@ class TandemHeave:
     """
 
     def __init__(self, cfg: ForcedConfig, amplitude: float, seed: int):
-        from fish_sim.models import LateralLineSensors
+        from fish_sim.models import lateral_line_on
         from fish_sim.physics.panel import geometry
         from fish_sim.physics.panel.dynamics import Prescribed, heave
         from fish_sim.physics.panel.flow import FlowParams
@@ -302,7 +303,7 @@ class TandemHeave:
             max_vortices=cfg.max_vortices,
         )
         self.sim = Simulation(bodies, mechanisms, flow)
-        self.sensors = LateralLineSensors(foils[1], cfg.n_sensors, P_ATM, 0.0, seed)
+        self.sensors = lateral_line_on(self.sim, 1, cfg.n_sensors, 0.0, seed)
         self.dt = cfg.dt
         self.values = {"density": cfg.density, "U_inf": cfg.U, "chord": c}
 
@@ -314,7 +315,7 @@ class TandemHeave:
         self.sim.step(self.dt)
 
     def lateral_line(self):
-        return self.sensors.sample(self.sim.surface_pressure(1))
+        return pressure_sample(self.sensors, P_ATM)
 
     def kinematics(self):
         class _K:  # the downstream foil's heave stands in for the heading of the free case

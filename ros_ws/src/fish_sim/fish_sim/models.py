@@ -192,6 +192,10 @@ class TwoLinkModel:
         )
 
 
+#: Ambient static pressure [Pa]: lateral lines report absolute pressure, as sensor_msgs/FluidPressure does.
+P_ATM = 101325.0
+
+
 def arc_length_stations(vertices: np.ndarray, n: int) -> np.ndarray:
     """n points evenly spaced in arc length around a closed outline (n, 2), starting half a spacing
     after vertex 0 (the trailing edge of a foil), so no sensor sits on the sharp edge."""
@@ -202,35 +206,24 @@ def arc_length_stations(vertices: np.ndarray, n: int) -> np.ndarray:
     return np.column_stack((np.interp(targets, s, closed[:, 0]), np.interp(targets, s, closed[:, 1])))
 
 
-class LateralLineSensors:
-    """Pressure sensors at fixed body-frame positions on one body's surface (the lateral line).
+def lateral_line_on(sim, body: int, n: int, noise: float, seed: int):
+    """A lateral line of n sensors evenly spaced in arc length on body ``body`` of a panel simulation.
 
-    A sensor reads the surface pressure of the panel midpoints, interpolated linearly in arc
-    length (periodic), plus the ambient pressure and seeded Gaussian noise of std ``noise`` [Pa].
+    The sensors read the absolute surface pressure interpolated along the surface
+    (fish_sim.physics.panel.lateral_line), with seeded Gaussian noise of std ``noise`` [Pa].
     """
+    from fish_sim.physics.panel.lateral_line import LateralLine
 
-    def __init__(self, outline, n: int, ambient: float, noise: float, seed: int):
-        if n < 1:
-            raise ValueError(f"lateral line: number of sensors must be >= 1, got {n}")
-        if not (math.isfinite(noise) and noise >= 0.0):
-            raise ValueError(f"lateral line: noise must be finite and >= 0, got {noise}")
-        self.positions = arc_length_stations(outline.vertices, n)
-        mids = outline.mid
-        closed = np.vstack((outline.vertices, outline.vertices[:1]))
-        s_vert = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(closed, axis=0).T))))
-        self._perimeter = s_vert[-1]
-        self._s_mid = 0.5 * (s_vert[:-1] + s_vert[1:])
-        self._s_sensor = (np.arange(n) + 0.5) / n * self._perimeter
-        assert len(mids) == len(self._s_mid)
-        self.ambient = float(ambient)
-        self.noise = float(noise)
-        self._rng = np.random.default_rng(seed)
+    if n < 1:
+        raise ValueError(f"lateral line: number of sensors must be >= 1, got {n}")
+    positions = arc_length_stations(sim.bodies[body].outline.vertices, n)
+    return LateralLine(sim, body=body, positions=positions, noise_std=noise, seed=seed)
 
-    def sample(self, midpoint_pressure: np.ndarray) -> PressureSample:
-        p = np.interp(self._s_sensor, self._s_mid, midpoint_pressure, period=self._perimeter)
-        if self.noise > 0.0:
-            p = p + self._rng.normal(0.0, self.noise, p.shape)
-        return PressureSample(p + self.ambient, self.positions, self.ambient, self.noise**2)
+
+def pressure_sample(lateral_line, ambient: float = P_ATM) -> PressureSample:
+    """The current reading of a panel-method lateral line as absolute pressures [Pa]."""
+    p = lateral_line.measure()
+    return PressureSample(p + ambient, lateral_line.positions, ambient, lateral_line.noise_std**2)
 
 
 class PanelModel:
@@ -238,7 +231,8 @@ class PanelModel:
 
     ``body`` is the robot's body (kinematics, lateral line); ``links`` the bodies of a multi-link
     robot, head first, whose relative angles are reported as joints; ``torque_body`` the body
-    the reaction-wheel torque acts on (None: the torque command is not used).
+    the reaction-wheel torque acts on (None: the torque command is not used); ``lateral_line`` a
+    fish_sim.physics.panel.lateral_line.LateralLine on the robot's body, or None.
     """
 
     def __init__(
@@ -249,7 +243,7 @@ class PanelModel:
         links=(),
         link_names=(),
         torque_body: int | None = 0,
-        sensors: LateralLineSensors | None = None,
+        lateral_line=None,
         truth: Truth | None = None,
     ):
         if not (math.isfinite(dt) and dt > 0.0):
@@ -261,7 +255,7 @@ class PanelModel:
         self.link_names = tuple(link_names)
         self.torque_body = torque_body
         self.uses_torque = torque_body is not None
-        self.sensors = sensors
+        self._lateral_line = lateral_line
         self._truth = truth or Truth((), ())
         self._tau = np.zeros(len(sim.bodies))
 
@@ -306,9 +300,9 @@ class PanelModel:
         return JointSample(tuple(names), tuple(pos), tuple(vel))
 
     def lateral_line(self) -> PressureSample | None:
-        if self.sensors is None:
+        if self._lateral_line is None:
             return None
-        return self.sensors.sample(self.sim.surface_pressure(self.body))
+        return pressure_sample(self._lateral_line)
 
     def outlines(self) -> list[np.ndarray]:
         return self.sim.outlines()

@@ -72,11 +72,9 @@ register(
 
 # --- panel-method scenarios ---------------------------------------------------------------
 
-P_ATM = 101325.0  # ambient static pressure [Pa]; the lateral line reports absolute pressure
-
 
 def _build_swim(v, seed):
-    from fish_sim.models import LateralLineSensors, PanelModel, Truth
+    from fish_sim.models import PanelModel, Truth, lateral_line_on
     from fish_sim.physics.panel.swimmer import SwimmerParams, make_swimmer
 
     params = SwimmerParams(
@@ -89,10 +87,10 @@ def _build_swim(v, seed):
         dt=v["dt"],
     )
     sim = make_swimmer(params)
-    sensors = LateralLineSensors(sim.bodies[0].outline, v["n_sensors"], P_ATM, v["pressure_noise"], seed)
+    sensors = lateral_line_on(sim, 0, v["n_sensors"], v["pressure_noise"], seed)
     names = ("chord", "density", "c_u", "c_v", "c_omega")
     truth = Truth(names, tuple(float(v[n]) for n in names))
-    return PanelModel(sim, v["dt"], body=0, torque_body=0, sensors=sensors, truth=truth)
+    return PanelModel(sim, v["dt"], body=0, torque_body=0, lateral_line=sensors, truth=truth)
 
 
 register(
@@ -132,7 +130,7 @@ def _le_point(outline) -> np.ndarray:
 
 
 def _build_obstacle(v, seed):
-    from fish_sim.models import LateralLineSensors, PanelModel, Truth
+    from fish_sim.models import PanelModel, Truth, lateral_line_on
     from fish_sim.physics.panel import geometry
     from fish_sim.physics.panel.dynamics import PinnedChain, Prescribed, fixed
     from fish_sim.physics.panel.flow import FlowParams
@@ -160,9 +158,9 @@ def _build_obstacle(v, seed):
         merge_distance=v["merge_distance"] * chord,
     )
     sim = Simulation(bodies, mechanisms, flow)
-    sensors = LateralLineSensors(foil, v["n_sensors"], P_ATM, v["pressure_noise"], seed)
+    sensors = lateral_line_on(sim, 0, v["n_sensors"], v["pressure_noise"], seed)
     truth = Truth(("b", "d", "U_inf", "k", "c"), (v["b"], v["d"], v["U_inf"], v["k"], v["c"]))
-    return PanelModel(sim, v["dt"], body=0, torque_body=None, sensors=sensors, truth=truth)
+    return PanelModel(sim, v["dt"], body=0, torque_body=None, lateral_line=sensors, truth=truth)
 
 
 register(
