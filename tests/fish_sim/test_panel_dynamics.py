@@ -3,17 +3,11 @@
 import numpy as np
 import pytest
 
+from fish_sim import scenario as scenarios
 from fish_sim.physics.panel.dynamics import FreeBody, PinnedChain, Prescribed, fixed, pitch
 from fish_sim.physics.panel.errors import SimulationDiverged
 from fish_sim.physics.panel.flow import FlowParams
-from fish_sim.physics.panel.geometry import ellipse, naca4
-from fish_sim.physics.panel.presets import (
-    ObstacleParams,
-    WakeTunnelParams,
-    leading_edge,
-    make_obstacle,
-    make_wake_tunnel,
-)
+from fish_sim.physics.panel.geometry import ellipse, leading_edge, naca4
 from fish_sim.physics.panel.simulation import RigidBody, Simulation
 from fish_sim.physics.panel.threads import single_blas_thread
 
@@ -112,18 +106,21 @@ def test_prescribed_pitch_is_consistent_and_sheds():
     assert abs(sim.total_circulation()) < 1e-9
 
 
-def test_obstacle_and_wake_tunnel_presets_run():
-    sim = make_obstacle(ObstacleParams(b=4.0, d=0.3, foil_panels=40, plate_panels_per_side=6), initial_angle=0.05)
+def test_obstacle_and_wake_tunnel_scenarios_run():
+    sc = scenarios.get("obstacle")
+    model = sc.build(sc.validate({"b": 4.0, "d": 0.3, "n_panels": 40, "plate_panels": 6}), 0)
     for _ in range(40):
-        sim.step(0.01)
+        model.step(0.0)
+    sim = model.sim
     assert len(sim.bodies) == 2 and np.all(np.isfinite(sim.states()[0].pose))
     assert abs(sim.total_circulation()) < 1e-9
-    sim = make_wake_tunnel(WakeTunnelParams(body="hinged", upstream_panels=32, body_panels=32))
+    sc = scenarios.get("wake_tunnel")
+    model = sc.build(sc.validate({"body_case": "pinned", "n_panels": 32}), 0)
     for _ in range(40):
-        sim.step(0.02)
-    head, tail = sim.states()[1], sim.states()[2]
+        model.step(0.0)
+    head, tail = model.sim.states()[1], model.sim.states()[2]
     assert np.isfinite(head.pose).all() and np.isfinite(tail.pose).all()
-    assert abs(sim.total_circulation()) < 1e-12
+    assert abs(model.sim.total_circulation()) < 1e-12
 
 
 def test_free_neutrally_buoyant_foil_is_stable_with_implicit_added_mass():

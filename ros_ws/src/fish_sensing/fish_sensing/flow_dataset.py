@@ -198,10 +198,9 @@ def free_spring(values: dict, u_star: float, zeta: float) -> tuple[float, float,
     f_n = sqrt(k / I) / (2 pi) with I = body + added moment of inertia about the leading-edge pin.
     """
     from fish_sim.physics.panel import geometry
-    from fish_sim.physics.panel.presets import leading_edge
 
     foil = geometry.naca4("0018", values["chord"], values["n_panels"])
-    _, _, inertia = pin_inertia(foil, values["density"], values["density"], leading_edge(foil))
+    _, _, inertia = pin_inertia(foil, values["density"], values["density"], geometry.leading_edge(foil))
     f_n = values["U_inf"] / (u_star * values["chord"])
     k = inertia * (2.0 * math.pi * f_n) ** 2
     c = 2.0 * zeta * math.sqrt(k * inertia)

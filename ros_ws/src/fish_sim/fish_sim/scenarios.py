@@ -124,11 +124,6 @@ register(
 )
 
 
-def _le_point(outline) -> np.ndarray:
-    """Body-frame leading edge: the vertex farthest forward (+x)."""
-    return outline.vertices[np.argmax(outline.vertices[:, 0])].copy()
-
-
 def _build_obstacle(v, seed):
     from fish_sim.models import PanelModel, Truth, lateral_line_on
     from fish_sim.physics.panel import geometry
@@ -142,7 +137,7 @@ def _build_obstacle(v, seed):
         width=v["plate_width"], height=v["plate_height"], n_per_side=v["plate_panels"], shed_from="+x"
     )
     # Flow along +x; the foil's leading edge (body +x) points upstream, so its rest angle is pi.
-    le = _le_point(foil)
+    le = geometry.leading_edge(foil)
     bodies = [RigidBody(foil, density=v["density"], name="foil"), RigidBody(plate, density=v["density"], name="plate")]
     mechanisms = [
         PinnedChain(
@@ -226,7 +221,7 @@ def _build_wake_tunnel(v, seed):
     )
     motion = pitching.PitchingMotion(law)
     # Leading edges D apart on the tunnel axis; the upstream foil pitches about its centroid (body origin).
-    up_le = _le_point(up)
+    up_le = geometry.leading_edge(up)
     pivot = (-v["D"] + up_le[0], 0.0)  # at angle pi the body-frame LE lies at pivot - le
     bodies = [RigidBody(up, density=rho, name="upstream")]
     mechanisms = [Prescribed(0, pitching_motion(motion, pivot_world=pivot, mean_angle=math.pi))]
@@ -255,7 +250,7 @@ def _build_wake_tunnel(v, seed):
         mechanisms.append(
             PinnedChain(
                 [1, 2],
-                pins=[((0.0, 0.0), _le_point(head)), (hinge_head, _le_point(tail))],
+                pins=[((0.0, 0.0), geometry.leading_edge(head)), (hinge_head, geometry.leading_edge(tail))],
                 angles=[math.pi, math.pi],
                 stiffness=[k_pin, k_hinge],
                 damping=[c_pin, c_hinge],
@@ -269,7 +264,7 @@ def _build_wake_tunnel(v, seed):
         mechanisms.append(
             PinnedChain(
                 [1],
-                pins=[((0.0, 0.0), _le_point(outline))],
+                pins=[((0.0, 0.0), geometry.leading_edge(outline))],
                 angles=[math.pi],
                 stiffness=[k_pin],
                 damping=[c_pin],

@@ -27,9 +27,9 @@ Simulation (:mod:`.simulation`): ``Simulation(bodies: [RigidBody], mechanisms, f
   ...)``, ``pitching(law, pivot, ...)``.
 - Errors: ``ValueError`` naming the field for bad input; :class:`SimulationDiverged` for a blow-up.
 
-Presets: ``swimmer.make_swimmer(SwimmerParams())`` (free neutrally buoyant NACA 0018, §2.3.2);
-``presets.make_obstacle(ObstacleParams(b, d, ...))`` (§5.2: pinned foil behind a plate);
-``presets.make_wake_tunnel(WakeTunnelParams(body="hinged" | "single" | "head" | "tail", ...))`` (§4.2).
+Presets: ``swimmer.make_swimmer(SwimmerParams())`` (free neutrally buoyant NACA 0018, §2.3.2). The
+sensing arrangements (§5.2 obstacle, §4.2 wake tunnel) are scenarios of the simulator, built from these
+pieces in :mod:`fish_sim.scenarios`.
 
 Sensing: ``lateral_line.LateralLine(sim, body=0, positions=None, rate=40.0, noise_std=0.0, seed=0)`` with
 ``measure()`` and ``poll()``.
@@ -40,15 +40,25 @@ Validation cases: :mod:`.validation` (run by ``bench/panel_validation.py``).
 from .dynamics import FreeBody, PinnedChain, Prescribed, fixed, heave, pitch, pitching
 from .errors import SimulationDiverged
 from .flow import FlowParams
-from .geometry import Outline, body_to_world, circle, ellipse, flat_plate, joukowski, naca4, rectangle, world_to_body
+from .geometry import (
+    Outline,
+    body_to_world,
+    circle,
+    ellipse,
+    flat_plate,
+    joukowski,
+    leading_edge,
+    naca4,
+    rectangle,
+    world_to_body,
+)
 from .lateral_line import LateralLine
-from .presets import ObstacleParams, WakeTunnelParams, make_obstacle, make_wake_tunnel
 from .simulation import BodyState, RigidBody, Simulation
 from .swimmer import SwimmerParams, make_swimmer
 
 __all__ = [
-    "BodyState", "FlowParams", "FreeBody", "LateralLine", "ObstacleParams", "Outline", "PinnedChain", "Prescribed",
-    "RigidBody", "Simulation", "SimulationDiverged", "SwimmerParams", "WakeTunnelParams", "body_to_world", "circle",
-    "ellipse", "fixed", "flat_plate", "heave", "joukowski", "make_obstacle", "make_swimmer", "make_wake_tunnel",
+    "BodyState", "FlowParams", "FreeBody", "LateralLine", "Outline", "PinnedChain", "Prescribed",
+    "RigidBody", "Simulation", "SimulationDiverged", "SwimmerParams", "body_to_world", "circle",
+    "ellipse", "fixed", "flat_plate", "heave", "joukowski", "leading_edge", "make_swimmer",
     "naca4", "pitch", "pitching", "rectangle", "world_to_body",
 ]

@@ -143,6 +143,11 @@ def rotation(theta: float) -> np.ndarray:
     return np.array([[c, -s], [s, c]])
 
 
+def leading_edge(outline: Outline) -> np.ndarray:
+    """Body-frame leading-edge point of an outline: the vertex farthest forward (+x)."""
+    return outline.vertices[np.argmax(outline.vertices[:, 0])].copy()
+
+
 def body_to_world(points: np.ndarray, pose) -> np.ndarray:
     """Map body-frame points (P, 2) to world coordinates for pose (x, y, theta)."""
     x, y, th = pose
