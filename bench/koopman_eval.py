@@ -157,13 +157,16 @@ def fig_curves(curves: dict, path: Path) -> None:
     """Fig. 5.8: validation loss per epoch, range over runs shaded, mean as a line."""
     fig, ax = plt.subplots(figsize=(7, 4))
     for i, kind in enumerate(k for k in oe.KINDS if k in curves):
-        runs = curves[kind]
+        runs = [c for c in curves[kind] if c]
+        if not runs:
+            continue
         n = max(len(c) for c in runs)
         arr = np.full((len(runs), n), np.nan)
         for j, c in enumerate(runs):
             arr[j, : len(c)] = c
         epochs = np.arange(1, n + 1)
         ax.fill_between(epochs, np.nanmin(arr, 0), np.nanmax(arr, 0), color=f"C{i}", alpha=0.2)
+        # Runs stop at different epochs: the statistics at an epoch are over the runs still training.
         ax.plot(epochs, np.nanmean(arr, 0), color=f"C{i}", label=LABELS[kind])
     ax.set(yscale="log", xlabel="epoch", ylabel="validation loss [m^2]")
     ax.legend()

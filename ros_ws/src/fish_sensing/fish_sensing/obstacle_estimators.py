@@ -440,6 +440,8 @@ def testing_windows(data: ObstacleDataset, sampler: Sampler = SAMPLER, count: in
 
 def baseline_mse(data: ObstacleDataset, windows: Windows) -> float:
     """Loss of always predicting the mean (b, d) of the training runs."""
+    if not data.train:
+        raise ValueError("the baseline needs the training runs")
     mean = np.mean([[r.b, r.d] for r in data.train], axis=0)
     return mse(np.broadcast_to(mean, windows.targets.shape), windows.targets)
 
@@ -512,7 +514,8 @@ def main(argv=None) -> None:
     command = "python -m fish_sensing.obstacle_estimators " + shlex.join(sys.argv[1:] if argv is None else argv)
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     if args.score_only:
-        _score(out, kinds, generate(dconfig, processes=args.processes, splits=("test",)), manifest)
+        # The training runs are needed for the baseline (their mean position).
+        _score(out, kinds, generate(dconfig, processes=args.processes, splits=("train", "test")), manifest)
         manifest["score_command"] = command
         manifest_path.write_text(json.dumps(manifest, indent=1) + "\n")
         return
