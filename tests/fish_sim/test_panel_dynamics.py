@@ -171,3 +171,16 @@ def test_non_finite_state_stops_the_simulation():
     sim.mechanisms[0].velocity[:] = [np.nan, 0.0, 0.0]
     with pytest.raises(SimulationDiverged, match="non-finite"):
         sim.step(0.05)
+
+
+def test_swimmer_at_rest_stays_at_rest_when_empty_blobs_merge():
+    # With no torque the body sheds blobs of zero circulation; merging them must not move them
+    # (a circulation-weighted centre of two empty blobs is undefined).
+    from fish_sim.physics.panel.swimmer import SwimmerParams, make_swimmer
+
+    sim = make_swimmer(SwimmerParams(dt=0.05, max_vortices=8, n_panels=32))
+    for _ in range(60):
+        sim.step(0.05, 0.0)
+    pos, gam = sim.wake()
+    assert len(gam) <= 9 and np.all(np.isfinite(pos)) and np.abs(gam).max() == 0.0
+    assert np.abs(sim.states()[0].velocity).max() == 0.0

@@ -557,7 +557,9 @@ class PanelFlow:
             gs = gi + gj
             # weights |Gamma|: for a pair of one sign this keeps the first moment sum(Gamma x)
             wi, wj = abs(gi), abs(gj)
-            ws = max(wi + wj, 1e-300)
+            if wi + wj <= 1e-300:  # two empty blobs (a body at rest sheds Gamma = 0): plain midpoint
+                wi = wj = 1.0
+            ws = wi + wj
             pos_new = (wi * w.positions[i] + wj * w.positions[j]) / ws
             # the merged core keeps the pair's second moment of vorticity about the new centre
             r2i = ((w.positions[i] - pos_new) ** 2).sum()
