@@ -25,6 +25,7 @@
       epochs: 5                     # (seed)
       schedule_scale: 0.2           # u_t schedule thresholds (seed: 500, 1000, 1500, 2500) times this
       heading_range: 1.0            # theta_target ~ U(-1, 1) rad per trajectory
+      mirror: true                  # also store each transition reflected (the plant is mirror-symmetric)
     swimmer:
       scenario: swim                # registry scenario of the free swimmer (skipped while it does not exist)
       body_length: 1.0              # [m] chord of the swimmer: states and targets in body lengths
