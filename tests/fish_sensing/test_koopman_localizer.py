@@ -180,3 +180,24 @@ def test_node_parameters_are_checked(ros, model_file):
     assert node.localizer.period == pytest.approx(0.1)
     with pytest.raises(ValueError, match="window_size = 100"):
         make_node(ros, model_file, window_size=100)
+
+
+def test_shipped_estimators_and_manifest():
+    import json
+
+    folder = oe.shipped_folder()
+    manifest = json.loads((folder / "obstacle_manifest.json").read_text())
+    for kind in oe.KINDS:
+        est = oe.ObstacleEstimator.load(oe.model_path(folder, kind))
+        assert est.kind == kind and (est.n_sensors, est.length) == (10, 150)
+        entry = manifest["estimators"][kind]
+        assert {"command", "date", "seed", "min_val_loss", "test_mse"} <= set(entry)
+        assert (folder / entry["file"]).stat().st_size < 5_000_000
+    assert manifest["dataset"]["scenario"] == "obstacle" and manifest["baseline_mse"] > 0
+
+
+def test_node_loads_the_shipped_direct_mode_estimator_by_default(ros):
+    from fish_sensing.nodes.koopman_localizer import KoopmanLocalizerNode
+
+    node = ros.add(KoopmanLocalizerNode(context=ros.context))
+    assert node.estimator.kind == "direct_mode" and node.localizer.length == 150
