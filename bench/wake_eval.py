@@ -186,7 +186,7 @@ def main(argv=None) -> int:
     if args.no_minirocket:
         have_sktime, why = False, "--no-minirocket"
 
-    results, mini, timing, timing_case = {}, {}, None, None
+    results, mini, timing, timing_case, case_data = {}, {}, None, None, {}
     for case in wake_cases.CASE_NAMES:
         try:
             clf = WakeClassifier.load(case, args.models)
@@ -195,6 +195,7 @@ def main(argv=None) -> int:
             continue
         data = CaseData(dataset, wake_cases.get(case))
         test = wake_classifier.report_windows(data, per_run, seed)
+        case_data[case] = (data, test)
         probs = clf.predict_batch(test.x)
         acc = accuracy(probs, test.labels)
         conf = {
@@ -203,13 +204,14 @@ def main(argv=None) -> int:
         }
         results[case] = {"accuracy": acc, "confusion": conf, "windows": len(test)}
         print(f"{case}: {len(test)} test windows, accuracy {acc}", flush=True)
-        if have_sktime:
-            t0 = time.perf_counter()
-            mini[case] = minirocket(data, test, args.minirocket_train_per_run, seed)
-            print(f"{case}: MiniRocket {mini[case]} ({time.perf_counter() - t0:.0f} s)", flush=True)
         if timing is None or case == "head_and_tail":
-            # the two-input case when shipped (the slowest), else the first one
+            # the two-input case when shipped (the slowest), else the first one; timed before MiniRocket,
+            # whose numba threads keep spinning for a while after each transform
             timing, timing_case = inference_ms(clf, test.x[0]), case
+    for case, (data, test) in case_data.items() if have_sktime else ():
+        t0 = time.perf_counter()
+        mini[case] = minirocket(data, test, args.minirocket_train_per_run, seed)
+        print(f"{case}: MiniRocket {mini[case]} ({time.perf_counter() - t0:.0f} s)", flush=True)
     if not have_sktime:
         print(f"MiniRocket skipped: {why}", flush=True)
 
