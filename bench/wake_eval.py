@@ -110,7 +110,7 @@ def plot_network_scatter(manifest: dict, out: Path) -> Path | None:
                 continue
             accs = [r["test"][h] for r in entry["restarts"] if "test" in r]
             x = xi + (ci - 2.5) * 0.12 + np.zeros(len(accs))
-            ax.scatter(x, accs, marker=markers[case], s=22, label=case if xi == 0 else None, alpha=0.8)
+            ax.scatter(x, accs, marker=markers[case], color=f"C{ci}", s=22, label=case if xi == 0 else None, alpha=0.8)
             any_point = True
     if not any_point:
         plt.close(fig)
