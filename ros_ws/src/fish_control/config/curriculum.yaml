@@ -29,7 +29,8 @@
     swimmer:
       scenario: swim                # registry scenario of the free swimmer (skipped while it does not exist)
       body_length: 1.0              # [m] chord of the swimmer: states and targets in body lengths
-      trajectories: 5               # swimmer trajectories for transfer, and for the direct comparison (seed: 150)
+      trajectories: 30              # swimmer trajectories for transfer, and for the direct comparison (seed: 150)
+      eval_every_trajectories: 5    # greedy evaluation on the swimmer every this many trajectories (best one kept)
       updates_per_batch: 10         # n (seed)
       episode_steps: 300            # 30 s at 0.1 s
       sigma: 0.2                    # Gaussian exploration (seed)

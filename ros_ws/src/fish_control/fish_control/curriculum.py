@@ -295,13 +295,14 @@ def run(config: dict, out: Path, stages=("sleigh", "swimmer"), progress: bool = 
             schedule=((0, 0.2, 3.0),),
         )
         n_sw = int(sw["trajectories"]) * scfg.updates_per_batch
+        eval_sw = int(sw.get("eval_every_trajectories", sw["trajectories"])) * scfg.updates_per_batch
 
         def eval_swim(a):
             return {k: v[1] for k, v in evaluate_plant(make_swim, a, speeds, int(ev["swimmer_steps"])).items()}
 
         t0 = time.monotonic()
         s_curve, s_best, _, _ = train_stage(
-            "swimmer, curriculum", actor, critic, scfg, make_swim, n_sw, seed + 3, eval_swim, n_sw, progress
+            "swimmer, curriculum", actor, critic, scfg, make_swim, n_sw, seed + 3, eval_swim, eval_sw, progress
         )
         timings["swimmer_transfer_s"] = time.monotonic() - t0
         curves.append(s_curve)
@@ -321,7 +322,7 @@ def run(config: dict, out: Path, stages=("sleigh", "swimmer"), progress: bool = 
         )
         t0 = time.monotonic()
         d_curve, d_best, _, _ = train_stage(
-            "swimmer, direct", d_actor, d_critic, dcfg, make_swim, n_sw, seed + 4, eval_swim, n_sw, progress
+            "swimmer, direct", d_actor, d_critic, dcfg, make_swim, n_sw, seed + 4, eval_swim, eval_sw, progress
         )
         timings["swimmer_direct_s"] = time.monotonic() - t0
         curves.append(d_curve)
