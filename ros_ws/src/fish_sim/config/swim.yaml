@@ -5,6 +5,7 @@
     scenario: swim
     swim:
       chord: 1.0
+      density: 16.0          # fluid and (neutrally buoyant) body [kg/m^3]; tau = sin t swims at 0.70 BL/s
       n_panels: 64
       max_vortices: 120
       n_sensors: 10

@@ -100,12 +100,14 @@ register(
         params=(
             ParamSpec("chord", 1.0, "chord [m]", 0.01, 100.0),
             ParamSpec("n_panels", 64, "panels on the body", 16, 400),
-            # Density of the fluid and of the (neutrally buoyant) body. Scaling it together with the
-            # dissipation only rescales the torque: (rho, c) with tau behaves as (1, c/rho) with tau/rho.
-            ParamSpec("density", 1.0, "fluid and body density [kg/m^3]", 1e-3, 1e4),
-            ParamSpec("c_u", 0.02, "linear dissipation of u [N s/m]", 0.0, 100.0),
-            ParamSpec("c_v", 0.02, "linear dissipation of v [N s/m]", 0.0, 100.0),
-            ParamSpec("c_omega", 0.005, "linear dissipation of omega [N m s]", 0.0, 100.0),
+            # The swimmer preset (fish_sim.physics.panel.swimmer: chord 2 m, density 1, dissipation
+            # 0.1, 0.1, 0.05) at unit chord: geometric similarity with the torque kept (tau scales as
+            # rho L^4, c_u as rho L^2, c_omega as rho L^4) gives density 16 and (0.4, 0.4, 0.05). Under
+            # tau = sin t it swims at 0.70 BL/s, near the 0.606 BL/s of the low-speed swimmer of §2.4.
+            ParamSpec("density", 16.0, "fluid and body density [kg/m^3]", 1e-3, 1e4),
+            ParamSpec("c_u", 0.4, "linear dissipation of u [N s/m]", 0.0, 100.0),
+            ParamSpec("c_v", 0.4, "linear dissipation of v [N s/m]", 0.0, 100.0),
+            ParamSpec("c_omega", 0.05, "linear dissipation of omega [N m s]", 0.0, 100.0),
             ParamSpec("max_vortices", 120, "wake blobs kept (older ones merged)", 2, 5000),
             ParamSpec("n_sensors", 10, "lateral-line pressure sensors", 1, 200),
             ParamSpec("pressure_noise", 0.0, "lateral-line noise std [Pa]", 0.0, 1e4),
