@@ -123,16 +123,20 @@ class Simulation:
             idx = m.bodies
             m.integrate(t, dt, [self.inertia[b] for b in idx], [self.loads[b].f_rest for b in idx],
                         lambda tt, _i=idx: tfn(tt)[_i])
-        kin = self._kinematics(t + dt)
-        self.flow.time = t + dt
-        self.flow.advect(dt, kin)
-        self.flow.step_index += 1
         self._torque = tfn(t + dt)
-        self.flow.solve(kin, dt)
-        self.time = t + dt
-        self.steps += 1
-        self.last_dt = dt
-        self._after_solve(dt)
+        try:
+            kin = self._kinematics(t + dt)
+            self.flow.time = t + dt
+            self.flow.advect(dt, kin)
+            self.flow.step_index += 1
+            self.flow.solve(kin, dt)
+            self.time = t + dt
+            self.steps += 1
+            self.last_dt = dt
+            self._after_solve(dt)
+        except ValueError as err:
+            # Inputs were checked above; a non-finite array inside the step is a blow-up of the state.
+            raise SimulationDiverged(f"the state became non-finite in the step from t={t:.6g} s: {err}") from err
 
     def _after_solve(self, dt):
         self.loads: list[BodyLoads] = [body_loads(self.flow, b, dt) for b in range(len(self.bodies))]
