@@ -122,7 +122,10 @@ def builtin(name: str) -> RefPath:
 
 
 def load(path: str | FilePath, default_speed: float = 1.0) -> RefPath:
-    """Load a path file (CSV x,y[,speed] or YAML/JSON points/speeds); ValueError says what is wrong."""
+    """Load a path file (CSV x,y[,speed] or YAML/JSON points/speeds), or ``builtin:<name>`` for one of
+    the paths of Fig. 2.9; ValueError says what is wrong."""
+    if str(path).startswith("builtin:"):
+        return builtin(str(path)[len("builtin:") :])
     path = FilePath(path)
     if not path.is_file():
         raise ValueError(f"path file {str(path)!r} does not exist")
