@@ -20,7 +20,7 @@ from fish_bringup.reader import bag_info
 from fish_msgs.msg import BodyKinematics
 
 
-@pytest.mark.parametrize("name", ["demo", "wake_tunnel", "obstacle"])
+@pytest.mark.parametrize("name", ["demo", "sleigh_gait", "wake_tunnel", "obstacle"])
 def test_shipped_configs_load(name):
     config = load_graph(name)
     assert config.name == name and config.nodes and config.expect_topics
@@ -29,6 +29,14 @@ def test_shipped_configs_load(name):
 
 def test_demo_config_resolves_like_ros2_run():
     config = load_graph("demo")
+    for spec in config.nodes:
+        assert resolve_executable(spec.package, spec.executable).is_file()
+    args = config.node("simulator").ros_args()
+    assert args[args.index("--params-file") + 1].endswith("fish_sim/config/swim.yaml")
+
+
+def test_sleigh_gait_config_resolves_like_ros2_run():
+    config = load_graph("sleigh_gait")
     for spec in config.nodes:
         assert resolve_executable(spec.package, spec.executable).is_file()
     sim = config.node("simulator")
@@ -96,7 +104,7 @@ def _alive(pid: int) -> bool:
 
 
 def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
-    proc = _bringup("demo", "--timeout", "60", "--record", str(tmp_path / "bag"))
+    proc = _bringup("sleigh_gait", "--timeout", "60", "--record", str(tmp_path / "bag"))
     lines, pids = [], {}
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:
@@ -121,7 +129,7 @@ def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
 
 
 def test_children_go_when_bringup_is_killed(tmp_path):
-    proc = _bringup("demo", "--timeout", "60")
+    proc = _bringup("sleigh_gait", "--timeout", "60")
     pids = {}
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline:
@@ -144,7 +152,7 @@ def test_children_go_when_bringup_is_killed(tmp_path):
 
 
 def test_compose_builds_the_same_graph_in_one_process(ros):
-    config = load_graph("demo")
+    config = load_graph("sleigh_gait")
     nodes = compose(config, ros.context, ros.executor)
     ros.nodes.extend(nodes)  # torn down by the fixture
     sim, gait = nodes
