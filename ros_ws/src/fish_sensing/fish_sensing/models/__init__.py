@@ -1,0 +1,1 @@
+"""Shipped trained weights and their manifests (package data, installed with the package)."""
