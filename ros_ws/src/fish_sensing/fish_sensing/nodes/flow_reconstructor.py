@@ -21,9 +21,7 @@ from collections import deque
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
@@ -31,6 +29,7 @@ from sensor_msgs.msg import Image
 from fish_msgs.msg import LateralLine
 from fish_sensing.flow_map import FlowMap, model_path, shipped_folder
 from fish_sensing.flow_reconstruction import Reconstructor
+from fish_sim.nodes.common import spin_node
 
 ENCODINGS = ("rgb8", "32FC1")
 FIELDS = ("pressure", "u", "v")
@@ -190,17 +189,7 @@ class FlowReconstructorNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = FlowReconstructorNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(FlowReconstructorNode, args)
 
 
 if __name__ == "__main__":

@@ -16,15 +16,14 @@ import math
 from pathlib import Path
 
 import numpy as np
-import rclpy
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fish_msgs.msg import LateralLine, ObstacleEstimate
 from fish_sensing.obstacle_estimators import ObstacleEstimator, OnlineLocalizer, model_path, shipped_folder
+from fish_sim.nodes.common import spin_node
 
 
 def float_param(description: str, lo: float, hi: float) -> ParameterDescriptor:
@@ -150,17 +149,7 @@ class KoopmanLocalizerNode(Node):
 
 
 def main(args=None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = KoopmanLocalizerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(KoopmanLocalizerNode, args)
 
 
 if __name__ == "__main__":
