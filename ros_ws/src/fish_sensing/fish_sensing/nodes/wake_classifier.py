@@ -13,10 +13,8 @@ from __future__ import annotations
 
 import math
 
-import rclpy
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
@@ -25,6 +23,7 @@ from fish_msgs.msg import BodyKinematics, WakeEstimate
 from fish_sensing import wake_cases
 from fish_sensing.wake_classifier import WakeClassifier
 from fish_sensing.wake_window import Added, SampleWindow
+from fish_sim.nodes.common import spin_node
 
 SOURCES = ("kinematics", "joint_states")
 # The data case whose models are shipped: the pinned assembly of the wake_tunnel scenario does not yet
@@ -204,17 +203,7 @@ class WakeClassifierNode(Node):
 
 
 def main(args=None):
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = WakeClassifierNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+    spin_node(WakeClassifierNode, args)
 
 
 if __name__ == "__main__":
