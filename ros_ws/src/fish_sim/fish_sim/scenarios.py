@@ -13,6 +13,14 @@ import numpy as np
 from fish_sim.scenario import ParamSpec, Scenario, register
 
 
+def _rates(hz: float, lateral_line: bool = False) -> dict[str, float]:
+    """Nominal topic rates [Hz]: the drivers' topics at hz, markers at 10, the trail at 2."""
+    out = {"kinematics": hz, "odom": hz, "joint_states": hz, "markers": 10.0, "trail": 2.0}
+    if lateral_line:
+        out["lateral_line"] = hz
+    return out
+
+
 def _build_sleigh(v, seed):
     from fish_sim.models import SleighModel
     from fish_sim.physics import sleigh
@@ -36,7 +44,7 @@ register(
             ParamSpec("dt", 0.01, "integration step [s]", 1e-4, 0.1),
         ),
         build=_build_sleigh,
-        rates={"kinematics": 50.0, "odom": 50.0, "joint_states": 50.0, "markers": 10.0, "trail": 2.0},
+        rates=_rates(50.0),
     )
 )
 
@@ -65,7 +73,7 @@ register(
             ParamSpec("dt", 0.005, "publishing step [time units] (RK4 substeps of 1e-3 inside)", 1e-4, 0.1),
         ),
         build=_build_two_link,
-        rates={"kinematics": 50.0, "odom": 50.0, "joint_states": 50.0, "markers": 10.0, "trail": 2.0},
+        rates=_rates(50.0),
     )
 )
 
@@ -114,14 +122,7 @@ register(
             ParamSpec("dt", 0.025, "time step [s]", 1e-3, 0.1),
         ),
         build=_build_swim,
-        rates={
-            "kinematics": 40.0,
-            "odom": 40.0,
-            "joint_states": 40.0,
-            "lateral_line": 40.0,
-            "markers": 10.0,
-            "trail": 2.0,
-        },
+        rates=_rates(40.0, lateral_line=True),
     )
 )
 
@@ -184,14 +185,7 @@ register(
             ParamSpec("dt", 0.0125, "time step [s] (40 Hz sampling every 2 steps)", 1e-4, 0.1),
         ),
         build=_build_obstacle,
-        rates={
-            "kinematics": 40.0,
-            "odom": 40.0,
-            "joint_states": 40.0,
-            "lateral_line": 40.0,
-            "markers": 10.0,
-            "trail": 2.0,
-        },
+        rates=_rates(40.0, lateral_line=True),
     )
 )
 
@@ -328,6 +322,6 @@ register(
             ParamSpec("dt", 1.0 / 60.0, "time step [s] (30 Hz sampling every 2 steps)", 1e-4, 0.1),
         ),
         build=_build_wake_tunnel,
-        rates={"kinematics": 30.0, "odom": 30.0, "joint_states": 30.0, "markers": 10.0, "trail": 2.0},
+        rates=_rates(30.0),
     )
 )
