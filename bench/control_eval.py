@@ -47,7 +47,9 @@ def main(argv=None) -> dict:
         default="",
         help="actor for path tracking; default: the shipped sleigh_actor on the sleigh plant, else --actor",
     )
-    ap.add_argument("--plant", default="sleigh", help="registry scenario to track paths on (sleigh or swim)")
+    ap.add_argument(
+        "--plant", default="swim", help="registry scenario to track paths on: swim (Fig. 2.9, the default) or sleigh"
+    )
     ap.add_argument("--body-length", type=float, default=1.0, help="[m] body length of the plant (swimmer chord)")
     ap.add_argument("--path", action="append", default=[], help="extra path file(s) to score")
     ap.add_argument("--sight-horizon", type=float, default=10.0, help="pure pursuit d [BL]")
