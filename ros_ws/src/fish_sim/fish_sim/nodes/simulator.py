@@ -244,6 +244,11 @@ class SimulatorNode(Node):
 
     # --- messages ---------------------------------------------------------------------
     def _on_torque(self, msg: TorqueCommand) -> None:
+        if not getattr(self.sim.model, "uses_torque", True):
+            self.get_logger().warn(
+                f"scenario {self.scenario.name} is driven by its own forcing; torque commands only pace lockstep",
+                throttle_duration_sec=10.0,
+            )
         if self.lockstep:
             if not math.isfinite(msg.torque):
                 self.torque.stats.refused_non_finite += 1
