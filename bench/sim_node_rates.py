@@ -26,30 +26,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fish_bringup.executables import resolve_executable
 from fish_sim import scenario as scenarios
-from fish_sim.nodes.simulator import TOPICS as SIM_TOPICS
-from fish_sim.nodes.simulator import SimulatorNode
-
-
-def _types():
-    from geometry_msgs.msg import PoseStamped
-    from nav_msgs.msg import Odometry, Path
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import JointState
-    from visualization_msgs.msg import MarkerArray
-
-    from fish_msgs.msg import BodyKinematics, LateralLine, ScenarioTruth
-
-    return {
-        "kinematics": BodyKinematics,
-        "odom": Odometry,
-        "pose": PoseStamped,
-        "joint_states": JointState,
-        "lateral_line": LateralLine,
-        "markers": MarkerArray,
-        "trail": Path,
-        "ground_truth": ScenarioTruth,
-        "clock": Clock,
-    }
+from fish_sim.nodes.simulator import TOPIC_TYPES, SimulatorNode
 
 
 def realtime_rates(scenario: str, seconds: float, warmup: float) -> tuple[dict, float]:
@@ -62,9 +39,9 @@ def realtime_rates(scenario: str, seconds: float, warmup: float) -> tuple[dict, 
     node = rclpy.create_node("rate_probe")
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    stamps = {t: [] for t in SIM_TOPICS}
+    stamps = {t: [] for t in TOPIC_TYPES}
     qos = QoSProfile(depth=1000, reliability=ReliabilityPolicy.BEST_EFFORT)
-    for topic, typ in _types().items():
+    for topic, typ in TOPIC_TYPES.items():
         path = "/clock" if topic == "clock" else f"/fish/{topic}"
         node.create_subscription(typ, path, lambda _m, t=topic: stamps[t].append(time.monotonic()), qos)
     lag = {"max_step_lag_ms": 0.0, "overruns": 0}

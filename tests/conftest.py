@@ -71,3 +71,34 @@ def ros():
         yield harness
     finally:
         harness.close()
+
+
+@pytest.fixture
+def start_node():
+    """Start installed executables the `ros2 run` way; each is stopped (SIGINT, then kill) at teardown.
+
+    ``start_node(package, executable, *ros_args)`` returns the subprocess.Popen (stdout piped, text).
+    """
+    import signal
+    import subprocess
+    import sys
+
+    procs = []
+
+    def start(package: str, executable: str, *ros_args: str):
+        cmd = [sys.executable, "-m", "fish_bringup.run", package, executable]
+        if ros_args:
+            cmd += ["--ros-args", *ros_args]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        procs.append(proc)
+        return proc
+
+    yield start
+    for proc in procs:
+        if proc.poll() is None:
+            proc.send_signal(signal.SIGINT)
+            try:
+                proc.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()

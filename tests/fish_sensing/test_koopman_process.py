@@ -6,8 +6,6 @@ through --params-file, to exercise the YAML form of the parameters as well.
 
 import math
 import signal
-import subprocess
-import sys
 
 import pytest
 from rclpy.qos import QoSProfile
@@ -17,20 +15,10 @@ from fish_msgs.msg import LateralLine, ObstacleEstimate
 
 
 @pytest.fixture
-def localizer_process(model_file, tmp_path):  # noqa: F811
+def localizer_process(model_file, tmp_path, start_node):  # noqa: F811
     params = tmp_path / "koopman.yaml"
     params.write_text(f"/**:\n  ros__parameters:\n    model_path: {model_file}\n    rate: 8.0\n")
-    cmd = [sys.executable, "-m", "fish_bringup.run", "fish_sensing", "koopman_localizer"]
-    cmd += ["--ros-args", "--params-file", str(params)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    yield proc
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+    return start_node("fish_sensing", "koopman_localizer", "--params-file", str(params))
 
 
 def test_installed_localizer_estimates_and_survives_bad_samples(ros, localizer_process):

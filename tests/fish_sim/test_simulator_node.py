@@ -4,30 +4,14 @@ import math
 
 import numpy as np
 import pytest
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Odometry, Path
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
-from rosgraph_msgs.msg import Clock
-from sensor_msgs.msg import JointState
-from visualization_msgs.msg import MarkerArray
 
-from fish_msgs.msg import BodyKinematics, LateralLine, ScenarioTruth, TorqueCommand
+from fish_msgs.msg import BodyKinematics, TorqueCommand
 from fish_msgs.srv import ResetSimulation, StepSimulation
 from fish_sim import scenario as scenarios
-from fish_sim.nodes.simulator import SimulatorNode
+from fish_sim.nodes.simulator import TOPIC_TYPES, SimulatorNode
 
-TOPIC_TYPES = {
-    "kinematics": BodyKinematics,
-    "odom": Odometry,
-    "pose": PoseStamped,
-    "joint_states": JointState,
-    "lateral_line": LateralLine,
-    "markers": MarkerArray,
-    "trail": Path,
-    "ground_truth": ScenarioTruth,
-    "clock": Clock,
-}
 DEEP_BEST_EFFORT = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
 DEEP_RELIABLE = QoSProfile(depth=5000)
 

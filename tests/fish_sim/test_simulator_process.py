@@ -1,8 +1,6 @@
 """The installed simulator executable, started the `ros2 run` way, talks over real DDS."""
 
 import signal
-import subprocess
-import sys
 import time
 
 import pytest
@@ -12,28 +10,8 @@ from fish_msgs.msg import BodyKinematics, TorqueCommand
 
 
 @pytest.fixture
-def simulator_process():
-    cmd = [
-        sys.executable,
-        "-m",
-        "fish_bringup.run",
-        "fish_sim",
-        "simulator",
-        "--ros-args",
-        "-p",
-        "real_time_factor:=4.0",
-        "-p",
-        "publish_rate:=50.0",
-    ]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    yield proc
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
+def simulator_process(start_node):
+    return start_node("fish_sim", "simulator", "-p", "real_time_factor:=4.0", "-p", "publish_rate:=50.0")
 
 
 def test_installed_simulator_publishes_and_obeys_torque(ros, simulator_process):

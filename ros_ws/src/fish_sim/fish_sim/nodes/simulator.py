@@ -41,7 +41,19 @@ from fish_sim.nodes import conversions as conv
 from fish_sim.nodes.common import float_param, int_param, spin_node, stamp, text_param
 from fish_sim.simulation import Simulation
 
-TOPICS = ("kinematics", "odom", "pose", "joint_states", "lateral_line", "markers", "trail", "ground_truth", "clock")
+#: Every topic the simulator publishes and its message type (``clock`` is the global ``/clock``).
+TOPIC_TYPES = {
+    "kinematics": BodyKinematics,
+    "odom": Odometry,
+    "pose": PoseStamped,
+    "joint_states": JointState,
+    "lateral_line": LateralLine,
+    "markers": MarkerArray,
+    "trail": Path,
+    "ground_truth": ScenarioTruth,
+    "clock": Clock,
+}
+TOPICS = tuple(TOPIC_TYPES)
 DEFAULT_RATES = {"pose": 10.0, "trail": 2.0, "ground_truth": 1.0, "clock": 100.0}
 TIME_MODES = ("realtime", "lockstep")
 
@@ -101,16 +113,11 @@ class SimulatorNode(Node):
         # best-effort subscribers).
         sensor = QoSProfile(depth=100) if self.lockstep else qos_profile_sensor_data
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        qos = {"kinematics": sensor, "odom": sensor, "joint_states": sensor, "lateral_line": sensor}
+        qos["ground_truth"] = latched
         self.pubs = {
-            "kinematics": self.create_publisher(BodyKinematics, "kinematics", sensor),
-            "odom": self.create_publisher(Odometry, "odom", sensor),
-            "pose": self.create_publisher(PoseStamped, "pose", 10),
-            "joint_states": self.create_publisher(JointState, "joint_states", sensor),
-            "lateral_line": self.create_publisher(LateralLine, "lateral_line", sensor),
-            "markers": self.create_publisher(MarkerArray, "markers", 10),
-            "trail": self.create_publisher(Path, "trail", 10),
-            "ground_truth": self.create_publisher(ScenarioTruth, "ground_truth", latched),
-            "clock": self.create_publisher(Clock, "/clock", 10),
+            t: self.create_publisher(typ, "/clock" if t == "clock" else t, qos.get(t, 10))
+            for t, typ in TOPIC_TYPES.items()
         }
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self.create_timer(1.0, self._publish_diagnostics)
