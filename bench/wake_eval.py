@@ -42,8 +42,15 @@ BOUNDS = {"T": 0.99, "u_inf": 0.95, "A": 0.90, "St": 0.90}  # the issue's, for h
 UNITS = {"T": "s", "A": "deg", "u_inf": "m/s", "St": ""}
 
 
-def dataset_config(manifest: dict) -> DatasetConfig:
-    return DatasetConfig.from_dict(manifest["dataset"])
+def case_dataset(manifest: dict, case: str, cache: dict):
+    """The dataset a data case's networks were trained on (its manifest entry), generated or loaded once."""
+    entry = manifest["models"][f"{case}/{wake_classifier.PARAM_TASK}"]
+    config = DatasetConfig.from_dict(entry["dataset"])
+    key = (config.digest(), config.body_cases, config.distances, entry.get("cache"))
+    if key not in cache:
+        root = Path(entry["cache"]) if entry.get("cache") else None
+        cache[key] = wake_dataset.generate(config, root, processes=2)
+    return cache[key], int(entry.get("test_per_run", 200))
 
 
 def accuracy(probs: dict[str, np.ndarray], labels: np.ndarray) -> dict[str, float]:
@@ -169,10 +176,7 @@ def main(argv=None) -> int:
     torch.set_num_threads(1)
     t_start = time.perf_counter()
     manifest = json.loads((args.models / "wake_manifest.json").read_text())
-    config = dataset_config(manifest)
-    cache = Path(manifest["cache"]) if manifest.get("cache") else None
-    dataset = wake_dataset.generate(config, cache, processes=2)
-    seed, per_run = int(manifest["seed"]), int(manifest.get("test_per_run", 200))
+    seed, datasets = int(manifest["seed"]), {}
 
     have_sktime, why = True, ""
     site = ROOT / "out" / "bench-site"
@@ -186,16 +190,23 @@ def main(argv=None) -> int:
     if args.no_minirocket:
         have_sktime, why = False, "--no-minirocket"
 
-    results, mini, timing, timing_case, case_data = {}, {}, None, None, {}
+    results, mini, timing, timing_case, case_data, described = {}, {}, None, None, {}, {}
     for case in wake_cases.CASE_NAMES:
         try:
             clf = WakeClassifier.load(case, args.models)
         except FileNotFoundError as err:
             print(f"{case}: skipped ({err})", flush=True)
             continue
+        dataset, per_run = case_dataset(manifest, case, datasets)
         data = CaseData(dataset, wake_cases.get(case))
         test = wake_classifier.report_windows(data, per_run, seed)
         case_data[case] = (data, test)
+        described[case] = {
+            "runs": len(dataset.runs_of(data.case.body_case)),
+            "distances": list(dataset.config.distances),
+            "duration_s": dataset.config.duration,
+            "test_windows_per_run": per_run,
+        }
         probs = clf.predict_batch(test.x)
         acc = accuracy(probs, test.labels)
         conf = {
@@ -216,7 +227,7 @@ def main(argv=None) -> int:
         print(f"MiniRocket skipped: {why}", flush=True)
 
     args.figures.mkdir(parents=True, exist_ok=True)
-    figures = plot_confusions(results, dataset.label_values, args.figures)
+    figures = plot_confusions(results, datasets[next(iter(datasets))].label_values, args.figures)
     scatter = plot_network_scatter(manifest, args.figures)
     if scatter:
         figures.append(scatter)
@@ -253,13 +264,7 @@ def main(argv=None) -> int:
             "head_St_mean_over_networks": mean_restarts("head"),
             "fixed_St_mean_over_networks": mean_restarts("fixed"),
         }
-    report["dataset"] = {
-        "scenario": config.scenario,
-        "runs": len(dataset.runs),
-        "distances": list(config.distances),
-        "duration_s": config.duration,
-        "test_windows_per_run": per_run,
-    }
+    report["dataset"] = described
     report["wall_s"] = round(time.perf_counter() - t_start, 1)
     print(json.dumps(report))
     return 0

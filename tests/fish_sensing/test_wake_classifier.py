@@ -158,16 +158,20 @@ def test_train_command_writes_loadable_models_and_a_manifest(tmp_path):
     argv += ["--cache", str(tmp_path / "cache"), "--out", str(out)]
     assert wake_classifier._train_command(argv) == 0
     manifest = json.loads((out / "wake_manifest.json").read_text())
-    assert manifest["seed"] == 0 and "--restarts 2" in manifest["command"] and manifest["date"]
+    assert manifest["seed"] == 0 and manifest["date"]
     assert set(manifest["models"]) == {"head/params", "head/st"}
     entry = manifest["models"]["head/st"]
+    assert "--restarts 2" in entry["command"] and entry["date"] and entry["dataset"]["body_cases"] == ["pinned"]
     assert len(entry["restarts"]) == 2 and "test" in entry["restarts"][0]
     clf = WakeClassifier.load("head", out)
     assert clf.channels == ("head",)
-    assert manifest["dataset"]["scenario"] == "synthetic_wake"
-    # a second data case on the same data joins the manifest; its dataset then covers both body cases
+    assert entry["dataset"]["scenario"] == "synthetic_wake"
+    # a second data case (here from other data: another duration) joins the manifest with its own dataset
     argv[argv.index("head")] = "tail_alone"
+    argv[argv.index("50")] = "55"
     assert wake_classifier._train_command(argv + ["--tasks", "st"]) == 0
     manifest = json.loads((out / "wake_manifest.json").read_text())
     assert set(manifest["models"]) == {"head/params", "head/st", "tail_alone/st"}
-    assert manifest["dataset"]["body_cases"] == ["pinned", "tail"]
+    tail = manifest["models"]["tail_alone/st"]["dataset"]
+    assert tail["body_cases"] == ["tail"] and tail["duration"] == 55.0
+    assert manifest["models"]["head/st"]["dataset"]["duration"] == 50.0

@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -347,7 +347,6 @@ class WakeClassifier:
 def _train_command(argv=None) -> int:
     """Generate (or load) the dataset, train every data case's two networks, write models + manifest."""
     import argparse
-    import dataclasses
     import datetime
     import hashlib
     import platform
@@ -386,13 +385,9 @@ def _train_command(argv=None) -> int:
     ds_config = small_config(**ds_kwargs) if args.small else DatasetConfig(**ds_kwargs)
     manifest_path = args.out / "wake_manifest.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"models": {}}
-    old = manifest.get("dataset")
-    if old and DatasetConfig.from_dict(old).digest() == ds_config.digest():
-        # Same data, other body cases: the manifest's dataset covers every shipped model's runs.
-        merged = tuple(dict.fromkeys(tuple(old["body_cases"]) + ds_config.body_cases))
-        ds_config = dataclasses.replace(ds_config, body_cases=merged)
-    elif old:
-        manifest["models"] = {}  # other data: the older models are retrained or dropped
+    if "dataset" in manifest:
+        manifest = {"models": {}}  # the older one-dataset layout: its models are retrained or dropped
+    command = "python -m fish_sensing.wake_classifier " + " ".join(argv if argv is not None else sys.argv[1:])
     t0 = time.perf_counter()
     dataset = generate(ds_config, args.cache, processes=args.processes)
     gen_s = time.perf_counter() - t0
@@ -411,10 +406,18 @@ def _train_command(argv=None) -> int:
             res = train_best_of_k(data, task, cfg, log=lambda m: print(m, flush=True), test=test)
             path = args.out / model_filename(case, task)
             save(res.net, path)
+            # Each entry names its own data and command: data cases may come from different datasets.
             entry = {
                 "file": path.name,
                 "sha256": hashlib.sha256(path.read_bytes()).hexdigest(),
+                "command": command,
+                "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+                "dataset": asdict(replace(ds_config, body_cases=(wake_cases.get(case).body_case,))),
                 "dataset_digest": ds_config.digest(),
+                "cache": str(args.cache) if args.cache else None,
+                "dataset_generation_seconds": round(gen_s, 1),
+                "train_config": asdict(cfg),
+                "test_per_run": args.test_per_run,
                 "best_restart": res.best_restart,
                 "test": evaluate(res.net, test),
                 "train_seconds": round(res.seconds, 1),
@@ -426,13 +429,7 @@ def _train_command(argv=None) -> int:
     manifest.update(
         {
             "seed": args.seed,
-            "command": "python -m fish_sensing.wake_classifier " + " ".join(argv if argv is not None else sys.argv[1:]),
             "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-            "dataset": asdict(ds_config),
-            "dataset_generation_seconds": round(gen_s, 1),
-            "train_config": asdict(cfg),
-            "test_per_run": args.test_per_run,
-            "cache": str(args.cache) if args.cache else None,
             "torch": torch.__version__,
             "python": platform.python_version(),
         }

@@ -125,6 +125,9 @@ class DatasetConfig:
         d = asdict(self)
         for name in ("amplitudes_deg", "periods", "flow_speeds", "distances", "body_cases", "lever_arm"):
             d.pop(name)
+        # The scenario's own defaults (geometry, time step, ...) change the data too: a changed default
+        # must not reuse runs simulated before it.
+        d["scenario_defaults"] = _scenario(self).defaults()
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
 
 

@@ -230,8 +230,8 @@ def _build_wake_tunnel(v, seed):
     # the moment of a drag 1/2 rho u^2 C_D h (C_D = 1, h the body's thickness) acting half a body
     # length behind the pin, per radian.
     length = {
-        "pinned": HEAD_AXES[0] + TAIL_CHORD,
-        "fixed": HEAD_AXES[0] + TAIL_CHORD,
+        "pinned": HEAD_AXES[0] + v["hinge_gap"] + TAIL_CHORD,
+        "fixed": HEAD_AXES[0] + v["hinge_gap"] + TAIL_CHORD,
         "head": HEAD_AXES[0],
         "tail": TAIL_CHORD,
     }[case]
@@ -241,12 +241,18 @@ def _build_wake_tunnel(v, seed):
         k_pin = 0.5 * rho * v["u_inf"] ** 2 * thick * 0.5 * length
     if case in ("pinned", "fixed"):
         bodies += [RigidBody(head, density=rho, name="head"), RigidBody(tail, density=rho, name="tail")]
-        hinge_head = head.vertices[np.argmin(head.vertices[:, 0])]  # ellipse's rear point (body -x)
+        # The hinge pin sits at the centre of the tail's nose circle (radius 1.1019 t^2 c of a NACA 00xx),
+        # its leading edge a gap behind the head's rear point: the tail then turns about its own nose and
+        # the gap between the bodies stays open at any hinge angle (a panel method cannot take touching
+        # or overlapping bodies).
+        r_nose = 1.1019 * 0.45**2 * TAIL_CHORD
+        hinge_head = np.array([-0.5 * HEAD_AXES[0] - v["hinge_gap"] - r_nose, 0.0])
+        hinge_tail = geometry.leading_edge(tail) - np.array([r_nose, 0.0])
         k_hinge, c_hinge = (0.0, v["hinge_damping"]) if case == "pinned" else (v["lock_stiffness"], v["lock_damping"])
         mechanisms.append(
             PinnedChain(
                 [1, 2],
-                pins=[((0.0, 0.0), geometry.leading_edge(head)), (hinge_head, geometry.leading_edge(tail))],
+                pins=[((0.0, 0.0), geometry.leading_edge(head)), (hinge_head, hinge_tail)],
                 angles=[math.pi, math.pi],
                 stiffness=[k_pin, k_hinge],
                 damping=[c_pin, c_hinge],
@@ -312,6 +318,7 @@ register(
                 1e4,
             ),
             ParamSpec("pin_damping", 1e-6, "friction of the leading-edge tether [N m s/rad per m span]", 0.0, 10.0),
+            ParamSpec("hinge_gap", 0.004, "gap between the head's rear and the tail's leading edge [m]", 0.0005, 0.05),
             ParamSpec("hinge_damping", 1e-6, "friction of the head-tail hinge [N m s/rad per m span]", 0.0, 10.0),
             ParamSpec("lock_stiffness", 2.0, "fixed assembly: hinge lock stiffness [N m/rad per m span]", 0.0, 1e4),
             ParamSpec("lock_damping", 0.02, "fixed assembly: hinge lock damping [N m s/rad per m span]", 0.0, 1e4),
