@@ -63,3 +63,25 @@ def test_merged_core_keeps_the_second_moment_of_vorticity():
     assert w.cores[0] ** 2 == pytest.approx(second)
     np.testing.assert_allclose(w.positions[0], c)
     assert w.cores[1] == 0.02
+
+
+def test_core_spreading_grows_cores_as_lamb_oseen_and_keeps_circulation():
+    # Two far blobs beside a body at rest: with viscosity nu each core grows as delta^2 = delta_0^2 + 4 nu t.
+    nu, dt, steps = 0.01, 0.05, 20
+    f = PanelFlow([FlowBody(naca4("0012", 1.0, 20))], FlowParams(max_vortices=50, merge_distance=2.0, viscosity=nu))
+    kin = [Kinematics([0, 0, 0], [0, 0, 0])]
+    f.solve(kin, shed=False)
+    f.wake.append(np.array([20.0, 0.0]), 0.3, 0, 0, 0.02)
+    f.wake.append(np.array([20.0, 3.0]), -0.1, 0, 1, 0.05)
+    for _ in range(steps):
+        f.advect(dt, kin)
+    np.testing.assert_allclose(f.wake.cores, np.sqrt(np.array([0.02, 0.05]) ** 2 + 4 * nu * dt * steps), rtol=1e-12)
+    assert f.wake.gammas.sum() == pytest.approx(0.2, abs=1e-15)
+    # inviscid: cores stay as shed
+    g = PanelFlow([FlowBody(naca4("0012", 1.0, 20))], FlowParams(max_vortices=50, merge_distance=2.0))
+    g.solve(kin, shed=False)
+    g.wake.append(np.array([20.0, 0.0]), 0.3, 0, 0, 0.02)
+    g.advect(dt, kin)
+    assert g.wake.cores[0] == 0.02
+    with pytest.raises(ValueError, match="viscosity"):
+        FlowParams(viscosity=-1.0)

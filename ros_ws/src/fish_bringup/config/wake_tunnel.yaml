@@ -1,6 +1,6 @@
-# §4.2: a pitching foil upstream in a tunnel flow, a pinned body downstream; the wake
-# classifier reads the body's kinematics. fish_sim's wake_tunnel scenario and fish_sensing's
-# wake_classifier are still being written: node and parameter names follow design.md.
+# §4.2: a pitching foil upstream in a tunnel flow, the robot's head and passive tail pinned
+# downstream; the wake classifier reads the head and tail angular velocities from the kinematics
+# and publishes its estimate of T, A, u_inf and St on /fish/wake.
 name: wake_tunnel
 nodes:
   - name: simulator

@@ -154,6 +154,7 @@ def _build_obstacle(v, seed):
         blob_radius=v["blob_radius"] * chord,
         max_vortices=v["max_vortices"],
         merge_distance=v["merge_distance"] * chord,
+        viscosity=v["viscosity"],
     )
     sim = Simulation(bodies, mechanisms, flow)
     sensors = lateral_line_on(sim, 0, v["n_sensors"], v["pressure_noise"], seed)
@@ -179,6 +180,9 @@ register(
             ParamSpec("plate_panels", 8, "panels per plate side", 2, 100),
             ParamSpec("blob_radius", 0.05, "vortex blob core radius [chords]", 1e-4, 1.0),
             ParamSpec("max_vortices", 150, "wake blobs kept per shedding body", 2, 5000),
+            ParamSpec(
+                "viscosity", 0.0, "kinematic viscosity of the blobs' core spreading [m^2/s]; 0: inviscid", 0.0, 10.0
+            ),
             ParamSpec("merge_distance", 2.0, "no merging closer than this to a body [chords]", 0.0, 100.0),
             ParamSpec("n_sensors", 10, "lateral-line pressure sensors, evenly spaced in arc length", 1, 200),
             ParamSpec("pressure_noise", 0.0, "lateral-line noise std [Pa]", 0.0, 1e4),
@@ -305,7 +309,7 @@ register(
             ParamSpec("T", 2.0, "pitching period T [s]", 0.1, 100.0),
             ParamSpec("u_inf", 0.10, "tunnel flow speed [m/s]", 0.0, 10.0),
             ParamSpec("D", 0.165, "distance between the leading edges [m]", 0.05, 10.0),
-            ParamSpec("body_case", "fixed", "downstream body", choices=BODY_CASES),
+            ParamSpec("body_case", "pinned", "downstream body", choices=BODY_CASES),
             ParamSpec("rate_limit_deg_s", 200.0, "servo rate limit [deg/s]", 1.0, 1e4),
             ParamSpec("amplitude_jitter", 0.03, "relative std of each half cycle's amplitude", 0.0, 0.29),
             ParamSpec("period_jitter", 0.03, "relative std of each half cycle's duration", 0.0, 0.29),

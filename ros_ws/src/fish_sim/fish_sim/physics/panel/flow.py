@@ -111,6 +111,9 @@ class FlowParams:
     reflect_depth: float = 0.05  # blobs found this far (m) inside a body are a blow-up, shallower ones reflected
     kutta_tol: float = 1e-10
     kutta_iterations: int = 20
+    # Kinematic viscosity (m^2/s) of core spreading: each blob core grows as delta^2 + 4 nu t (a
+    # Lamb-Oseen vortex), so the wake diffuses and weakens with distance as in a viscous flow. 0: inviscid.
+    viscosity: float = 0.0
 
     def __post_init__(self):
         self.density = positive("density", self.density)
@@ -122,6 +125,7 @@ class FlowParams:
             raise ValueError(f"max_substeps must be an integer >= 1, got {self.max_substeps!r}")
         self.merge_distance = nonnegative("merge_distance", self.merge_distance)
         self.reflect_depth = nonnegative("reflect_depth", self.reflect_depth)
+        self.viscosity = nonnegative("viscosity", self.viscosity)
 
 
 class FlowBody:
@@ -485,6 +489,8 @@ class PanelFlow:
                     xi = (p - k0.pose[:2]) @ R0
                     new[sel] = xi @ rotation(k1.pose[2]).T + k1.pose[:2]
             w.positions = new
+            if self.params.viscosity > 0.0:
+                w.cores = np.sqrt(w.cores**2 + 4.0 * self.params.viscosity * dt)
             if new_kin is not None:
                 self._keep_outside(new_kin)
         self._merge()
@@ -567,7 +573,9 @@ class PanelFlow:
             core2 = (wi * (w.cores[i] ** 2 + r2i) + wj * (w.cores[j] ** 2 + r2j)) / ws
             w.positions[i] = pos_new
             w.gammas[i] = gs
-            w.cores[i] = min(np.sqrt(core2), max(P.blob_radius, 0.5 * P.merge_distance))
+            # capped so far-wake blobs do not swell, but never below the cores viscosity has grown
+            core_cap = max(P.blob_radius, 0.5 * P.merge_distance, w.cores[i], w.cores[j])
+            w.cores[i] = min(np.sqrt(core2), core_cap)
             mask = np.ones(len(w), dtype=bool)
             mask[j] = False
             w.keep(mask)
