@@ -1,0 +1,106 @@
+"""Acceptance of issue 9: a recorded `obstacle` bag replayed through koopman_localizer reproduces the
+offline estimates of the shipped direct-mode estimator on the same windows.
+
+The bag is recorded in process: the simulator node runs the obstacle scenario (panel method) in
+lockstep and the recorder node writes its lateral line. fish_bringup's player node then plays the bag
+into a fresh localizer running the shipped model.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+rclpy = pytest.importorskip("rclpy")
+pytest.importorskip("fish_msgs.msg")
+
+from rclpy.parameter import Parameter  # noqa: E402
+from rclpy.qos import QoSProfile  # noqa: E402
+from rclpy.serialization import deserialize_message  # noqa: E402
+
+from fish_msgs.msg import LateralLine, ObstacleEstimate, TorqueCommand  # noqa: E402
+from fish_sensing import obstacle_estimators as oe  # noqa: E402
+
+PERIODS = 50  # control periods of 0.1 s: 5 s of simulated time, 200 lateral-line samples at 40 Hz
+
+
+def record(ros, folder) -> None:
+    from fish_bringup.nodes.recorder import RecorderNode
+    from fish_sim.nodes.simulator import SimulatorNode
+
+    sim = ros.add(
+        SimulatorNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("scenario", value="obstacle"),
+                Parameter("time_mode", value="lockstep"),
+                Parameter("control_period", value=0.1),
+                Parameter("obstacle.b", value=5.0),
+                Parameter("obstacle.d", value=0.4),
+            ],
+        )
+    )
+    rec = ros.add(
+        RecorderNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("output", value=str(folder)),
+                Parameter("topics", value=["/fish/lateral_line"]),
+            ],
+        )
+    )
+    driver = ros.node("obstacle_bag_driver")
+    cmd = driver.create_publisher(TorqueCommand, "/fish/torque_cmd", QoSProfile(depth=10))
+    assert ros.spin_until(lambda: cmd.get_subscription_count() > 0 and "/fish/lateral_line" in rec.subs, timeout=10.0)
+    for _ in range(PERIODS):
+        n = rec.writer.message_count
+        cmd.publish(TorqueCommand(torque=0.0))
+        # the period's four samples are written before the next command: the bag has every sample
+        assert ros.spin_until(lambda n=n: rec.writer.message_count >= n + 4, timeout=30.0, step=0.001)
+    assert not sim.paused, "the obstacle simulation diverged"
+    ros.executor.remove_node(rec)
+    ros.nodes.remove(rec)
+    rec.destroy_node()  # closes the bag
+
+
+def test_recorded_obstacle_bag_replays_to_the_offline_estimates(ros, tmp_path):
+    from fish_bringup.nodes.player import PlayerNode
+    from fish_bringup.reader import read_messages
+    from fish_sensing.nodes.koopman_localizer import KoopmanLocalizerNode
+
+    bag = tmp_path / "obstacle_bag"
+    record(ros, bag)
+    msgs = [deserialize_message(m.data, LateralLine) for m in read_messages(bag, ["/fish/lateral_line"], False)]
+    assert len(msgs) >= PERIODS * 4
+    times = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
+    assert np.allclose(np.diff(times), 1 / 40.0)
+
+    node = ros.add(KoopmanLocalizerNode(context=ros.context, parameter_overrides=[Parameter("rate", value=4.0)]))
+    got = []
+    ros.node("probe").create_subscription(ObstacleEstimate, "/fish/obstacle", got.append, 100)
+    player = ros.add(
+        PlayerNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("bag", value=str(bag)),
+                Parameter("start_delay", value=0.0),
+                Parameter("rate", value=10.0),
+                Parameter("wait_for_subscribers", value=True),
+                Parameter("publish_clock", value=False),
+            ],
+        )
+    )
+    assert ros.spin_until(lambda: player.done and node.stats["received"] == len(msgs), 60.0)
+    ros.spin_until(lambda: False, 0.2)
+    assert node.stats["refused"] == 0 and node.localizer.restarts == 0
+    # a full window at sample 149, then one every 0.25 s of message time (10 samples)
+    assert len(got) == (len(msgs) - 150) // 10 + 1
+
+    offline = oe.ObstacleEstimator.load(oe.model_path(oe.shipped_folder(), "direct_mode"))
+    gauge = np.array([np.asarray(m.pressure) - m.ambient_pressure for m in msgs])
+    for est in got:
+        t = est.header.stamp.sec + 1e-9 * est.header.stamp.nanosec
+        last = int(np.argmin(np.abs(times - t)))
+        assert abs(times[last] - t) < 1e-6 and last >= 149
+        b, d = offline.predict(gauge[last - 149 : last + 1].T[None])[0]
+        np.testing.assert_allclose([est.b, est.d], [b, d], rtol=1e-6, atol=1e-6)
