@@ -17,6 +17,8 @@ for pkg in ("fish_sim", "fish_control", "fish_sensing", "fish_bringup"):
 # Every test run gets a DDS domain of its own and stays on loopback (ros-on-pip.md).
 os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+# numpy's BLAS on one thread (set before numpy loads): the tests' matrices are small and CI has 2 cores.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 
 import pytest  # noqa: E402

@@ -39,6 +39,7 @@ from fish_sim.actuator import TorqueInput
 from fish_sim.models import SimulationDiverged
 from fish_sim.nodes import conversions as conv
 from fish_sim.nodes.common import float_param, int_param, spin_node, stamp, text_param
+from fish_sim.physics.panel.threads import limit_blas_threads
 from fish_sim.simulation import Simulation
 
 #: Every topic the simulator publishes and its message type (``clock`` is the global ``/clock``).
@@ -63,6 +64,9 @@ class SimulatorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("simulator", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        # The panel method's dense solves are small: a multi-threaded BLAS only slows them down, badly
+        # so when other processes share the cores (physics/panel/threads.py).
+        limit_blas_threads()
         names = scenarios.names()
         self.declare_parameter("scenario", "sleigh", text_param(f"scenario: one of {names}; change it with reset"))
         self.declare_parameter("time_mode", "realtime", text_param(f"one of {TIME_MODES}", read_only=True))

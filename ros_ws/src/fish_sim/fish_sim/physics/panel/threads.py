@@ -1,7 +1,8 @@
 """Keep BLAS single-threaded around the panel method's many small dense solves.
 
 The matrices are at most a few hundred wide; on a shared machine a multi-threaded BLAS makes each
-LU factorisation tens of times slower.  Uses threadpoolctl when it is installed, otherwise does nothing.
+LU factorisation tens of times slower (measured: 0.65 s instead of 1 ms per factorisation with two
+other processes busy on two cores).  Uses threadpoolctl (requirements/python.txt); without it, nothing.
 """
 
 from __future__ import annotations
@@ -19,3 +20,12 @@ def single_blas_thread():
         return
     with threadpool_limits(limits=1):
         yield
+
+
+def limit_blas_threads() -> None:
+    """Limit BLAS to one thread for the rest of the process (a node stepping the panel method)."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:  # pragma: no cover - optional
+        return
+    threadpool_limits(limits=1, user_api="blas")
