@@ -8,6 +8,10 @@ modes of the same windows) does the same. Reported per case (keys ``free``, ``fo
   oracle_rel_l2_pressure, oracle_rel_l2_velocity   the same for the oracle [-]
   within_bound                                     reconstruction <= 1.5 x oracle (forced), 2 x (free), both fields
   mean_answer_rel_l2_*                             a map that always answers the training mean of Y
+  test_run_mean_rel_l2_*                           a map that always answers the test run's own mean Y
+                                                   (from the true field): the best any answer constant
+                                                   over a run can do, so what a map of the flow's
+                                                   regime could gain over the mean answer
 and figures like Figs. 6.9-6.12 under out/figures/flow/ (true vs reconstructed pressure and u at
 t0, t0 + 10, t0 + 20). The datasets are generated (and cached under out/datasets/flow/) if missing.
 Last line: one JSON object.
@@ -27,11 +31,22 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ("fish_sim", "fish_sensing"):
     sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
 
+import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from fish_sensing import flow_dataset, flow_map, flow_reconstruction  # noqa: E402
 
 BOUND = {"free": 2.0, "forced": 1.5}
+
+
+def test_run_mean(data, fmap) -> np.ndarray:
+    """Mean Y of the test run's windows (true field modes, the map's references and frame, outliers left out)."""
+    spec = data.spec
+    wms = flow_map.raw_modes(data, flow_map.split_starts(data, "test"))
+    _, y = flow_map.features(wms, np.asarray(fmap.meta["s_ref"]), np.asarray(fmap.meta["f_ref"]), spec.aligned)
+    if spec.outlier_mad > 0:
+        y = y[flow_map.inliers(y, 3 * data.n_points, data.rule.a, spec.outlier_mad)]
+    return y.mean(axis=0)
 
 
 def main(argv=None) -> dict:
@@ -58,6 +73,10 @@ def main(argv=None) -> dict:
             fmap.net, fmap.x_mean, fmap.x_std, fmap.y_mean, fmap.y_scale, fmap.basis * 0, fmap.meta
         )
         mean_answer = flow_reconstruction.evaluate(data, blind)
+        own = flow_map.FlowMap(
+            fmap.net, fmap.x_mean, fmap.x_std, test_run_mean(data, fmap), fmap.y_scale, fmap.basis * 0, fmap.meta
+        )
+        own_mean = flow_reconstruction.evaluate(data, own)
         figs = flow_reconstruction.figures(data, fmap, Path(a.figures))
         ok = (
             s.rel_l2_pressure <= BOUND[case] * s.oracle_rel_l2_pressure
@@ -67,6 +86,8 @@ def main(argv=None) -> dict:
             **{k: round(v, 4) if isinstance(v, float) else v for k, v in s.as_dict().items()},
             "mean_answer_rel_l2_pressure": round(mean_answer.rel_l2_pressure, 4),
             "mean_answer_rel_l2_velocity": round(mean_answer.rel_l2_velocity, 4),
+            "test_run_mean_rel_l2_pressure": round(own_mean.rel_l2_pressure, 4),
+            "test_run_mean_rel_l2_velocity": round(own_mean.rel_l2_velocity, 4),
             "bound": BOUND[case],
             "within_bound": bool(ok),
             "test_param": spec.test_param,

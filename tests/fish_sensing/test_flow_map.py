@@ -29,11 +29,16 @@ def trained(free_data):
 def test_splits_keep_the_test_run_out_and_windows_inside_the_runs(free_data):
     spec = free_data.spec
     test_i = free_data.run_index(spec.test_param)
-    for split in ("train", "val"):
-        starts = flow_map.split_starts(free_data, split)
+    train, val = flow_map.split_starts(free_data, "train"), flow_map.split_starts(free_data, "val")
+    for starts in (train, val):
         assert starts and all(i != test_i for i, _ in starts)
-        lo, hi = spec.train_b if split == "train" else spec.val_b
-        assert all(max(lo, spec.delays - 1) <= b <= hi for _, b in starts)
+        assert all(spec.first_start <= b <= spec.last_start(free_data.runs[i].n_snapshots) for i, b in starts)
+    # disjoint, drawn across the whole run (not an early block for training and a late one for validation)
+    assert not set(train) & set(val)
+    for i in {i for i, _ in train}:
+        bt, bv = [b for j, b in train if j == i], [b for j, b in val if j == i]
+        assert bv and min(bt) < max(bv) and min(bv) < max(bt)
+        assert len(bv) == pytest.approx(spec.val_fraction * (len(bt) + len(bv)), abs=1)
     test = flow_map.split_starts(free_data, "test")
     assert {i for i, _ in test} == {test_i}
     for i, b in test:
@@ -127,6 +132,22 @@ def test_forced_rule_recomputes_the_unforced_band_from_data(tmp_path):
     phases = [p for p in data.unforced_phases if p is not None]
     lo, hi = rule.bands[1]
     assert lo <= np.quantile(phases, 0.05) and np.quantile(phases, 0.95) <= hi
+
+
+def test_run_mean_targets_and_outlier_windows(free_data):
+    y = np.array([[1.0, 2.0], [3.0, 4.0], [10.0, 0.0]])
+    np.testing.assert_allclose(flow_map.run_means(y, [0, 0, 1]), [[2.0, 3.0], [2.0, 3.0], [10.0, 0.0]])
+    rng = np.random.default_rng(0)
+    n, a = 4, 2
+    y = rng.normal(size=(50, flow_modes.feature_length(n, a)))
+    y[7, n + 1 : 2 * n + 1] *= 300.0  # one DMD blow-up
+    keep = flow_map.inliers(y, n, a, 6.0)
+    assert not keep[7] and keep.sum() >= 45
+    # training on run means: the targets of a run's windows are one vector
+    spec = free_data.spec
+    assert spec.targets == "run_mean"
+    with pytest.raises(ValueError, match="targets"):
+        flow_map.CaseSpec("free", window=16, rank=8, test_param=12.0, targets="nope")
 
 
 def test_field_weighting_measures_mode_errors_by_their_amplitude():

@@ -22,9 +22,24 @@ longer depend on b for a phase-locked flow, and the phase is put back after the 
 of Y, whose oscillating amplitudes average to zero. With it, the training mean of Y is already a good
 answer; ``bench/flow_eval.py`` reports that baseline next to the map.
 
-Splits (§6.4.4): the training windows start at b in ``train_b`` in every run but the test one, 20 per
-run drawn with the seed; validation windows at b in ``val_b``, 5 per run; the test run (U* = 15 for
-the free case, A = 0.5 for the forced) is never seen in training.
+Splits (§6.4.4): in every run but the test one, ``windows_per_run`` window starts are drawn with the
+seed from all valid starts (the whole run), and a ``val_fraction`` of them, disjoint from the rest,
+validate; the test run (U* = 15 for the free case, A = 0.5 for the forced) is never seen in training.
+
+Targets (``CaseSpec.targets``). In the aligned frame a phase-locked run has one set of field modes;
+what Y varies by from window to window is mostly DMD fitting noise (the true Y of the test windows,
+put through eq. 6.42 with the surface eigenvalues, reconstructs *worse* than the training mean).
+Trained on those per-window Y, the network learned which run a window came from and nothing that
+carried to a new parameter. With ``targets="run_mean"`` (default) each training window's target is
+the mean Y of its run's training windows (windows whose Y is an outlier, ``outlier_mad``, left out):
+the map learns the flow's field modes as a function of the surface modes. Validation keeps the
+per-window Y. The coefficients of the output basis are scaled to unit mean variance (in ``y_scale``).
+
+What the map adds beyond the training mean (``bench/flow_eval.py`` reports both): forced (A = 0.5,
+interpolation) the surface tells the amplitude and the map beats the mean; free (U* = 15,
+extrapolation) the field modes hardly change with U* in these flows (2 % of the variance of Y is
+between runs), the test run's own mean Y scores as the training mean does, and no map of these
+features does better.
 
     python -m fish_sensing.flow_map [--case free|forced|both] [--small] [--out fish_sensing/models]
 """
@@ -57,11 +72,11 @@ class CaseSpec:
     case: str
     window: int  # m: snapshots in X (the window holds m + 1)
     rank: int  # truncation r of the field DMD
-    train_b: tuple[int, int]  # inclusive range of window starts for training
-    val_b: tuple[int, int]
     test_param: float
-    n_train: int = 20  # windows per run
-    n_val: int = 5
+    windows_per_run: int = 0  # window starts drawn per run (train + val); 0: every valid start
+    val_fraction: float = 0.2  # of each run's drawn starts, for validation
+    targets: str = "run_mean"  # "run_mean" (denoised, see the module doc) or "window" (the chapter's)
+    outlier_mad: float = 6.0  # training windows with RMS scaled Y > median + k MAD are dropped; 0: keep all
     horizon: float = 20.0  # reconstruction length [time units c / U] (§6.5)
     zero_tol: float = flow_modes.ZERO_TOL
     ratio: float = 1.1  # eq. 6.25
@@ -80,10 +95,10 @@ class CaseSpec:
             raise ValueError(f"case must be one of {flow_dataset.CASES}, got {self.case!r}")
         if self.window < 3 or self.rank < 2:
             raise ValueError(f"window must be >= 3 and rank >= 2, got {self.window}, {self.rank}")
-        for name in ("train_b", "val_b"):
-            lo, hi = getattr(self, name)
-            if not 0 <= lo <= hi:
-                raise ValueError(f"{name} must be (lo, hi) with 0 <= lo <= hi, got {(lo, hi)}")
+        if self.windows_per_run < 0 or not 0.0 < self.val_fraction < 1.0:
+            raise ValueError(f"windows_per_run must be >= 0 and val_fraction in (0, 1), got {self}")
+        if self.targets not in ("run_mean", "window"):
+            raise ValueError(f"targets must be 'run_mean' or 'window', got {self.targets!r}")
 
     def last_start(self, n_snapshots: int) -> int:
         """The last window start b with b + m <= M - 1."""
@@ -99,44 +114,21 @@ def default_spec(case: str, small: bool = False) -> CaseSpec:
     """The splits of §6.4.4 scaled to this project's runs (free: 260 snapshots at 40 Hz, forced: 130 at 1 Hz)."""
     if case == "free":
         if small:
-            return CaseSpec(
-                "free",
-                window=16,
-                rank=8,
-                train_b=(0, 12),
-                val_b=(18, 22),
-                test_param=12.0,
-                n_train=6,
-                n_val=2,
-                horizon=4.0,
-                basis_rank=8,
-            )
+            return CaseSpec("free", window=16, rank=8, test_param=12.0, horizon=4.0, basis_rank=8)
         return CaseSpec(
             "free",
             window=100,
             rank=20,
-            train_b=(0, 110),
-            val_b=(130, 159),
             test_param=15.0,
+            windows_per_run=60,
             ratio=1.5,
             ratio_max=2.5,
-            basis_rank=24,
+            basis_rank=12,
         )
     if case == "forced":
         if small:
-            return CaseSpec(
-                "forced",
-                window=12,
-                rank=8,
-                train_b=(0, 8),
-                val_b=(14, 16),
-                test_param=0.4,
-                n_train=6,
-                n_val=2,
-                horizon=4.0,
-                basis_rank=8,
-            )
-        return CaseSpec("forced", window=50, rank=20, train_b=(0, 50), val_b=(70, 79), test_param=0.5, basis_rank=12)
+            return CaseSpec("forced", window=12, rank=8, test_param=0.4, horizon=4.0, basis_rank=8)
+        return CaseSpec("forced", window=50, rank=20, test_param=0.5, basis_rank=8)
     raise ValueError(f"case must be one of {flow_dataset.CASES}, got {case!r}")
 
 
@@ -184,7 +176,7 @@ def case_data(runs, spec: CaseSpec, mask: np.ndarray | None = None, rule=None) -
     surface = [flow_modes.surface_matrix(r.surface, r.ambient, r.rho, r.U) for r in runs]
     fields = [flow_modes.field_matrix(r.pressure, r.velocity, mask, r.rho, r.U) for r in runs]
     data = CaseData(spec, list(runs), mask, surface, fields)
-    need = spec.window + 1 + spec.val_b[1]
+    need = spec.window + spec.delays + 1  # at least two window starts
     if runs[0].n_snapshots < need:
         raise ValueError(f"runs have {runs[0].n_snapshots} snapshots; the windows of {spec} need {need}")
     if rule is None:
@@ -205,7 +197,7 @@ def _case_rule(data: CaseData):
     for i, r in enumerate(data.runs):
         if abs(r.param - spec.test_param) < 1e-9:
             continue
-        for b in np.linspace(max(spec.train_b[0], spec.first_start), spec.train_b[1], 5).astype(int):
+        for b in np.linspace(spec.first_start, spec.last_start(r.n_snapshots), 5).astype(int):
             _, fw = data.windows(i, int(b))
             phases.append(
                 flow_modes.dominant_phase(
@@ -218,23 +210,23 @@ def _case_rule(data: CaseData):
 
 
 def split_starts(data: CaseData, split: str) -> list[tuple[int, int]]:
-    """(run index, b) pairs of a split: train/val drawn per run with the seed, test every start of the test run."""
+    """(run index, b) pairs of a split: train/val drawn per run over the whole run (disjoint), test every start."""
     spec = data.spec
-    rng = np.random.default_rng(spec.seed + {"train": 0, "val": 1, "test": 2}[split])
-    out = []
+    if split not in ("train", "val", "test"):
+        raise ValueError(f"split must be train, val or test, got {split!r}")
     if split == "test":
         i = data.run_index(spec.test_param)
-        last = min(spec.last_start(data.runs[i].n_snapshots), spec.val_b[1])
-        return [(i, b) for b in range(spec.first_start, last + 1)]
-    lo, hi = spec.train_b if split == "train" else spec.val_b
-    n = spec.n_train if split == "train" else spec.n_val
+        return [(i, b) for b in range(spec.first_start, spec.last_start(data.runs[i].n_snapshots) + 1)]
+    rng = np.random.default_rng(spec.seed)  # one draw per run serves both splits, so they are disjoint
+    out = []
     for i, r in enumerate(data.runs):
         if abs(r.param - spec.test_param) < 1e-9:
             continue
-        hi_i = min(hi, spec.last_start(r.n_snapshots))
-        starts = np.arange(max(lo, spec.first_start), hi_i + 1)
-        take = rng.choice(starts, size=min(n, starts.size), replace=False)
-        out += [(i, int(b)) for b in np.sort(take)]
+        starts = np.arange(spec.first_start, spec.last_start(r.n_snapshots) + 1)
+        n = starts.size if spec.windows_per_run == 0 else min(spec.windows_per_run, starts.size)
+        take = rng.permutation(starts)[:n]
+        n_val = min(max(1, int(round(spec.val_fraction * n))), n - 1)
+        out += [(i, int(b)) for b in np.sort(take[:n_val] if split == "val" else take[n_val:])]
     return out
 
 
@@ -426,6 +418,32 @@ def fit_output_basis(y: np.ndarray, n: int, a: int, rank: int, weighting: str = 
     return mean, scale, vh[:r].T, float(np.sum(s[:r] ** 2) / np.sum(s**2))
 
 
+def inliers(y: np.ndarray, n: int, a: int, k: float, y_ref: np.ndarray | None = None) -> np.ndarray:
+    """(W,) bool: windows whose RMS of field-weighted, centred Y is <= median + k MAD over y_ref (default y).
+
+    A DMD fit now and then returns a mode amplitude tens of times the usual (one free window has
+    |alpha_2| = 257 against a median of 4); such a window would be the first POD direction alone.
+    """
+    y_ref = y if y_ref is None else y_ref
+    mean, scale, _, _ = fit_output_basis(y_ref, n, a, 1, "field")
+
+    def rms(v):
+        return np.sqrt(np.mean(((v - mean) / scale) ** 2, axis=1))
+
+    e_ref = rms(y_ref)
+    med = np.median(e_ref)
+    return rms(y) <= med + k * np.median(np.abs(e_ref - med))
+
+
+def run_means(y: np.ndarray, run: np.ndarray) -> np.ndarray:
+    """Each row of Y replaced by the mean of the rows of its run (the denoised targets of the module doc)."""
+    run = np.asarray(run)
+    out = np.empty_like(y)
+    for r in np.unique(run):
+        out[run == r] = y[run == r].mean(axis=0)
+    return out
+
+
 def train_map(
     x_t,
     y_t,
@@ -448,6 +466,9 @@ def train_map(
     x_std = x_t.std(axis=0)
     x_std[x_std < 1e-9] = 1.0
     y_mean, y_scale, basis, energy = fit_output_basis(y_t, n_field, a, basis_rank, cfg.weighting)
+    # coefficients of unit mean variance: Adam then needs no output weights of tens
+    c_rms = float(np.sqrt(np.mean((((y_t - y_mean) / y_scale) @ basis) ** 2)))
+    y_scale = y_scale * (c_rms if c_rms > 1e-12 else 1.0)
 
     def coeff(y):
         return torch.as_tensor(((y - y_mean) / y_scale) @ basis, dtype=torch.float32)
@@ -455,6 +476,7 @@ def train_map(
     xt = torch.as_tensor((x_t - x_mean) / x_std, dtype=torch.float32)
     xv = torch.as_tensor((x_v - x_mean) / x_std, dtype=torch.float32)
     ct, cv = coeff(y_t), coeff(y_v)
+    val_mean_answer = float((cv**2).mean())  # the training mean of Y is the zero coefficient
     net = FlowMapNet(xt.shape[1], basis.shape[1], cfg.hidden)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.lr)
     gen = torch.Generator().manual_seed(cfg.seed)
@@ -499,6 +521,7 @@ def train_map(
         "best_epoch": best_epoch,
         "epochs": history[-1][0],
         "val_loss": best,
+        "val_loss_mean_answer": val_mean_answer,
         "train_seconds": time.time() - t0,
         "history": history,
     }
@@ -520,12 +543,21 @@ def rule_from_meta(m: dict):
 def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tuple[FlowMap, dict]:
     """References, features and training of one case; the map's meta carries all the node needs."""
     spec = data.spec
-    tr = raw_modes(data, split_starts(data, "train"))
-    va = raw_modes(data, split_starts(data, "val"))
+    tr_starts, va_starts = split_starts(data, "train"), split_starts(data, "val")
+    tr, va = raw_modes(data, tr_starts), raw_modes(data, va_starts)
     s_ref = flow_modes.reference_elements([w.surface for w in tr])
     f_ref = flow_modes.reference_elements([w.field for w in tr])
     x_t, y_t = features(tr, s_ref, f_ref, spec.aligned)
     x_v, y_v = features(va, s_ref, f_ref, spec.aligned)
+    run_t = np.array([i for i, _ in tr_starts])
+    n_field, a = data.n_points * 3, data.rule.a
+    n_t, n_v = len(x_t), len(x_v)
+    if spec.outlier_mad > 0:
+        keep_t = inliers(y_t, n_field, a, spec.outlier_mad)
+        keep_v = inliers(y_v, n_field, a, spec.outlier_mad, y_ref=y_t)
+        x_t, y_t, run_t, x_v, y_v = x_t[keep_t], y_t[keep_t], run_t[keep_t], x_v[keep_v], y_v[keep_v]
+    if spec.targets == "run_mean":
+        y_t = run_means(y_t, run_t)
     r0 = data.runs[0]
     meta = {
         "case": spec.case,
@@ -548,11 +580,11 @@ def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tu
         "chord": r0.chord,
         "train_params": [p for p in data.params if abs(p - spec.test_param) > 1e-9],
     }
-    a = data.rule.a
-    fmap, info = train_map(x_t, y_t, x_v, y_v, data.n_points * 3, a, spec.basis_rank, cfg, meta, log)
+    fmap, info = train_map(x_t, y_t, x_v, y_v, n_field, a, spec.basis_rank, cfg, meta, log)
     info.update(
         n_train=len(x_t),
         n_val=len(x_v),
+        dropped_outliers=[n_t - len(x_t), n_v - len(x_v)],
         filled_fraction=float(np.mean([w.field.filled.any() or w.surface.filled.any() for w in tr])),
     )
     return fmap, info
@@ -598,7 +630,9 @@ def main(argv=None):
             "dataset": asdict(cfg),
             "training": {k: v for k, v in info.items() if k != "history"},
             "scores": scores.as_dict(),
-            "output_basis": f"POD of amplitude-weighted Y ({fmap.meta.get('weighting')}), {fmap.basis.shape[1]} coefficients (5 MB limit)",
+            "output_basis": f"POD of amplitude-weighted Y ({fmap.meta.get('weighting')}), "
+            f"{fmap.basis.shape[1]} coefficients (5 MB limit)",
+            "targets": data.spec.targets,
         }
         manifest_path.write_text(json.dumps(manifest, indent=1, default=str) + "\n")
         print(json.dumps({case: scores.as_dict()}), flush=True)
