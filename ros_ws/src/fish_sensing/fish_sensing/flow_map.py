@@ -10,9 +10,8 @@ of a few hundred points, and a 1500-wide output layer over it alone would exceed
 predicts the coefficients of Y in a POD basis of the training targets: Y is centred, the entries of
 mode i weighted by the RMS of its amplitude (so that the loss measures the error of the reconstructed
 field psi_i alpha_i, ``fit_output_basis``), and projected on the leading ``basis_rank`` principal
-directions. The weights
-are stored in float16 (the model file is the network, the basis and the normalization); the scores
-in the manifest are those of the stored (rounded) model.
+directions. The weights are stored in float16 (the model file is the network, the basis and the
+normalization); the scores in the manifest are those of the stored (rounded) model.
 
 Amplitude alignment (``CaseSpec.aligned``, on by default). After eqs. 6.31-6.32 the amplitudes of the
 oscillating modes still turn with the window start b, surface and field alike. Both are rotated by
@@ -35,11 +34,12 @@ the mean Y of its run's training windows (windows whose Y is an outlier, ``outli
 the map learns the flow's field modes as a function of the surface modes. Validation keeps the
 per-window Y. The coefficients of the output basis are scaled to unit mean variance (in ``y_scale``).
 
-What the map adds beyond the training mean (``bench/flow_eval.py`` reports both): forced (A = 0.5,
-interpolation) the surface tells the amplitude and the map beats the mean; free (U* = 15,
-extrapolation) the field modes hardly change with U* in these flows (2 % of the variance of Y is
-between runs), the test run's own mean Y scores as the training mean does, and no map of these
-features does better.
+What the map adds beyond the training mean (``bench/flow_eval.py`` reports both, and the test run's
+own mean Y, the best answer constant over a run): forced (A = 0.5, interpolation) the surface tells
+the amplitude and the map beats the mean (so it does with A = 0.3 or 0.7 held out, and over seeds);
+free (U* = 15, extrapolation) the field modes hardly change with U* in these flows (2 % of the
+variance of Y is between runs), the test run's own mean Y scores no better than the training mean,
+and neither does the map (nor one tested on U* = 8, interpolation).
 
     python -m fish_sensing.flow_map [--case free|forced|both] [--small] [--out fish_sensing/models]
 """
