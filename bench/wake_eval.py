@@ -213,7 +213,12 @@ def main(argv=None) -> int:
             h: confusion_matrix(probs[h].argmax(1), test.labels[:, LABEL_NAMES.index(h)], probs[h].shape[1])
             for h in LABEL_NAMES
         }
-        results[case] = {"accuracy": acc, "confusion": conf, "windows": len(test)}
+        by_d = {}
+        distances = np.array([data.specs[r].D for r in test.run])
+        for dist in sorted(set(distances.tolist())):
+            sel = distances == dist
+            by_d[f"{dist:g}"] = accuracy({h: p[sel] for h, p in probs.items()}, test.labels[sel])
+        results[case] = {"accuracy": acc, "confusion": conf, "windows": len(test), "by_distance": by_d}
         print(f"{case}: {len(test)} test windows, accuracy {acc}", flush=True)
         if timing is None or case == "head_and_tail":
             # the two-input case when shipped (the slowest), else the first one; timed before MiniRocket,
@@ -234,8 +239,10 @@ def main(argv=None) -> int:
     print("figures: " + ", ".join(str(p.relative_to(ROOT)) for p in figures), flush=True)
 
     accuracy_out = {c: r["accuracy"] for c, r in results.items()}
+    by_distance = {c: r["by_distance"] for c, r in results.items()}
     report = {
         "accuracy": accuracy_out,
+        "accuracy_by_distance": by_distance,
         "minirocket_accuracy": mini if have_sktime else None,
         "inference_ms_per_window": timing,
         "inference_data_case": timing_case,
@@ -261,6 +268,12 @@ def main(argv=None) -> int:
             "head_St": accuracy_out["head"]["St"],
             "fixed_St": accuracy_out["fixed"]["St"],
             "appears": accuracy_out["head"]["St"] > accuracy_out["fixed"]["St"],
+            # the same comparison on the distances both were simulated at (the datasets may differ)
+            "common_distances": {
+                d: {"head_St": by_distance["head"][d]["St"], "fixed_St": by_distance["fixed"][d]["St"]}
+                for d in by_distance["head"]
+                if d in by_distance["fixed"]
+            },
             "head_St_mean_over_networks": mean_restarts("head"),
             "fixed_St_mean_over_networks": mean_restarts("fixed"),
         }

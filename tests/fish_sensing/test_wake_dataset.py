@@ -139,7 +139,7 @@ def test_case_data_needs_its_body_case(scenario, tmp_path):
         CaseData(ds, wake_cases.get("fixed"))
 
 
-def test_a_diverged_run_is_reported_not_cached_and_retried(scenario, tmp_path, monkeypatch):
+def test_a_diverged_run_is_reported_recorded_and_retried_on_request(scenario, tmp_path, monkeypatch):
     cfg = small_config(scenario, duration=50.0)
     real = wake_dataset.simulate_run
     bad = cfg.runs()[2].key
@@ -154,7 +154,11 @@ def test_a_diverged_run_is_reported_not_cached_and_retried(scenario, tmp_path, m
     assert list(ds.failed) == [bad] and "diverged" in ds.failed[bad]
     assert len(ds.runs) == 7 and bad not in {r.spec.key for r in ds.runs}
     monkeypatch.undo()
+    # the failure is remembered: a later call does not simulate the run again ...
     again = wake_dataset.generate(cfg, tmp_path, processes=1, progress=False)
+    assert list(again.failed) == [bad] and len(again.runs) == 7
+    # ... unless asked to, and then the (now healthy) run is simulated and cached
+    again = wake_dataset.generate(cfg, tmp_path, processes=1, progress=False, retry_failed=True)
     assert not again.failed and len(again.runs) == 8
 
 

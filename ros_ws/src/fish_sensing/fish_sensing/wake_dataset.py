@@ -84,6 +84,11 @@ class DatasetConfig:
     scenario_values: tuple[tuple[str, object], ...] = field(default_factory=tuple)
 
     def __post_init__(self):
+        # Numbers as floats, so that 180 and 180.0 name the same cache folder (see digest()).
+        for name in ("duration", "transient", "sample_rate", "lever_arm"):
+            object.__setattr__(self, name, float(getattr(self, name)))
+        for name in ("amplitudes_deg", "periods", "flow_speeds", "distances"):
+            object.__setattr__(self, name, tuple(float(v) for v in getattr(self, name)))
         for name in ("amplitudes_deg", "periods", "flow_speeds", "distances", "body_cases"):
             if not getattr(self, name):
                 raise ValueError(f"DatasetConfig.{name} must not be empty")
@@ -216,6 +221,10 @@ def _cache_path(cache_dir: Path, spec: RunSpec) -> Path:
     return cache_dir / f"{spec.key}_s{spec.seed}.npz"
 
 
+def _failure_path(path: Path) -> Path:
+    return path.with_suffix(".failed.json")
+
+
 def _load_run(path: Path, spec: RunSpec) -> WakeRun:
     with np.load(path) as f:
         return WakeRun(spec, f["t"], f["rates"], tuple(str(c) for c in f["channels"]))
@@ -228,8 +237,10 @@ def _simulate_and_cache(job):
     try:
         run = simulate_run(spec, config)
     except (ArithmeticError, ValueError, RuntimeError) as err:
-        # A diverged simulation is reported, not cached: a later call (or fixed physics) retries it.
-        return spec, f"{type(err).__name__}: {err}"
+        # A diverged simulation leaves a record instead of data; generate(retry_failed=True) tries again.
+        reason = f"{type(err).__name__}: {err}"
+        _failure_path(path).write_text(json.dumps({"run": spec.key, "seed": spec.seed, "error": reason}))
+        return spec, reason
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
     np.savez(tmp, t=run.t, rates=run.rates, channels=np.array(run.channels))
     os.replace(tmp, path)  # atomic: a killed generation never leaves a half-written run
@@ -298,14 +309,25 @@ def generate(
     cache_dir: Path | None = None,
     processes: int = 2,
     progress: bool = True,
+    retry_failed: bool = False,
 ) -> WakeDataset:
-    """Simulate (or load from the cache) every run of config; ``processes`` workers in parallel."""
+    """Simulate (or load from the cache) every run of config; ``processes`` workers in parallel.
+
+    A run whose simulation failed is listed in ``WakeDataset.failed`` and not tried again unless
+    ``retry_failed``.
+    """
     cache_dir = Path(cache_dir or default_cache_root()) / f"{config.scenario}_{config.digest()}"
     cache_dir.mkdir(parents=True, exist_ok=True)
     (cache_dir / "config.json").write_text(json.dumps(asdict(config), indent=1, default=str))
     specs = config.runs()
-    todo = [s for s in specs if not _cache_path(cache_dir, s).is_file()]
     failed: dict[str, str] = {}
+    for s in specs:
+        record = _failure_path(_cache_path(cache_dir, s))
+        if record.is_file() and retry_failed:
+            record.unlink()
+        elif record.is_file():
+            failed[s.key] = json.loads(record.read_text())["error"]
+    todo = [s for s in specs if s.key not in failed and not _cache_path(cache_dir, s).is_file()]
     if todo:
         jobs = [(s, config, cache_dir) for s in todo]
         bar = None
@@ -438,6 +460,7 @@ def _main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--processes", type=int, default=2)
     ap.add_argument("--cache", type=Path, default=None)
+    ap.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
     args = ap.parse_args(argv)
     config = DatasetConfig(
         scenario=args.scenario,
@@ -448,7 +471,7 @@ def _main(argv=None) -> int:
         seed=args.seed,
     )
     t0 = time.perf_counter()
-    ds = generate(config, args.cache, processes=args.processes)
+    ds = generate(config, args.cache, processes=args.processes, retry_failed=args.retry_failed)
     print(f"{len(ds.runs)} runs ready, {len(ds.failed)} failed, {time.perf_counter() - t0:.0f} s")
     for key, why in ds.failed.items():
         print(f"  failed {key}: {why}")
