@@ -34,6 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fish_sensing.paths import data_path
 from fish_sim.models import P_ATM, pressure_sample  # absolute pressure, as the scenarios report it
 
 CASES = ("free", "forced")
@@ -349,7 +350,7 @@ def run_path(cfg, param: float) -> Path:
     d = asdict(cfg)
     d.pop("cache_dir")
     key = hashlib.sha256((json.dumps(d, sort_keys=True, default=str) + f"|{param:.6f}").encode()).hexdigest()[:16]
-    return Path(cfg.cache_dir) / f"{param:.3f}_{key}.npz"
+    return data_path(cfg.cache_dir) / f"{param:.3f}_{key}.npz"
 
 
 def save_run(run: FlowRun, path: Path) -> None:

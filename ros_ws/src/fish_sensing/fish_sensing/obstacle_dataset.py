@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from fish_sensing.paths import data_path
+
 SPLITS = ("train", "val", "test")
 
 
@@ -243,7 +245,7 @@ def generate(
     A run whose simulation fails (e.g. diverges) is recorded in the cache as failed, left out of
     its split and listed in ``ObstacleDataset.failed``; it is not tried again unless retry_failed.
     """
-    cache = Path(config.cache_dir)
+    cache = data_path(config.cache_dir)
     cache.mkdir(parents=True, exist_ok=True)
     pos = positions(config)
     bad = sorted(set(splits) - set(SPLITS))
