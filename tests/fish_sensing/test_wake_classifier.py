@@ -175,3 +175,13 @@ def test_train_command_writes_loadable_models_and_a_manifest(tmp_path):
     tail = manifest["models"]["tail_alone/st"]["dataset"]
     assert tail["body_cases"] == ["tail"] and tail["duration"] == 55.0
     assert manifest["models"]["head/st"]["dataset"]["duration"] == 50.0
+
+    # shipping merges a folder's models and entries into another manifest, checking each file
+    shipped = tmp_path / "shipped"
+    assert wake_classifier._train_command(["--ship-from", str(out), "--out", str(shipped)]) == 0
+    merged = json.loads((shipped / "wake_manifest.json").read_text())
+    assert merged["models"] == manifest["models"]
+    assert WakeClassifier.load("head", shipped).channels == ("head",)
+    (out / manifest["models"]["head/st"]["file"]).write_bytes(b"tampered")
+    with pytest.raises(ValueError, match="sha256"):
+        wake_classifier.ship(out, shipped)

@@ -344,6 +344,33 @@ class WakeClassifier:
 # --- command line: train and ship ---------------------------------------------------------
 
 
+def ship(source: Path, target: Path | None = None) -> list[str]:
+    """Copy the models of ``source``'s manifest into ``target`` (default: the shipped folder) and merge
+    their manifest entries; each file is checked against its recorded sha256. Returns the entries shipped.
+
+    Data cases trained in separate folders (in parallel, or from different datasets) join one manifest.
+    """
+    import hashlib
+    import shutil
+
+    source, target = Path(source), Path(target or shipped_model_dir())
+    src = json.loads((source / "wake_manifest.json").read_text())
+    path = target / "wake_manifest.json"
+    dst = json.loads(path.read_text()) if path.is_file() else {"models": {}}
+    if "dataset" in dst:
+        dst = {"models": {}}  # the older one-dataset layout
+    for key, entry in src["models"].items():
+        data = (source / entry["file"]).read_bytes()
+        if hashlib.sha256(data).hexdigest() != entry["sha256"]:
+            raise ValueError(f"{source / entry['file']} does not match the sha256 of its manifest entry {key}")
+        target.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(source / entry["file"], target / entry["file"])
+        dst["models"][key] = entry
+    dst.update({k: v for k, v in src.items() if k != "models"})
+    path.write_text(json.dumps(dst, indent=1, default=str) + "\n")
+    return sorted(src["models"])
+
+
 def _train_command(argv=None) -> int:
     """Generate (or load) the dataset, train every data case's two networks, write models + manifest."""
     import argparse
@@ -373,7 +400,13 @@ def _train_command(argv=None) -> int:
     ap.add_argument("--cache", type=Path, default=None, help="dataset cache folder (default out/wake_dataset)")
     ap.add_argument("--test-per-run", type=int, default=200)
     ap.add_argument("--out", type=Path, default=shipped_model_dir())
+    ap.add_argument(
+        "--ship-from", type=Path, metavar="DIR", help="only copy DIR's models and manifest entries to --out"
+    )
     args = ap.parse_args(argv)
+    if args.ship_from:
+        print("shipped " + ", ".join(ship(args.ship_from, args.out)) + f" to {args.out}")
+        return 0
     torch.set_num_threads(1)
 
     body_cases = tuple(dict.fromkeys(wake_cases.get(c).body_case for c in args.cases))
