@@ -171,7 +171,7 @@ def main(argv=None) -> int:
     ap.add_argument("--models", type=Path, default=wake_classifier.shipped_model_dir())
     ap.add_argument("--no-minirocket", action="store_true")
     ap.add_argument("--minirocket-train-per-run", type=int, default=75)
-    ap.add_argument("--figures", type=Path, default=FIG_DIR)
+    ap.add_argument("--figures", type=lambda p: Path(p).resolve(), default=FIG_DIR)
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     t_start = time.perf_counter()

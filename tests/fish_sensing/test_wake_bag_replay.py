@@ -24,9 +24,8 @@ from fish_sensing.nodes.wake_classifier import WakeClassifierNode, kinematics_va
 from fish_sensing.wake_classifier import WakeClassifier, model_filename, shipped_model_dir  # noqa: E402
 from fish_sensing.wake_window import SampleWindow  # noqa: E402
 
-# The pinned assembly of the wake_tunnel scenario still diverges (see the issue 8 report), so the
-# acceptance runs on the uncoupled head, whose model is shipped.
-CASE = "head_alone"
+# The robot's configuration: the pinned head and passive tail, both angular velocities.
+CASE = "head_and_tail"
 PERIODS = 70  # control periods of 0.1 s: 7 s of simulated time, 210 kinematics samples at 30 Hz
 
 

@@ -26,9 +26,8 @@ from fish_sensing.wake_window import Added, SampleWindow
 from fish_sim.nodes.common import spin_node
 
 SOURCES = ("kinematics", "joint_states")
-# The data case whose models are shipped: the pinned assembly of the wake_tunnel scenario does not yet
-# simulate stably, so head_and_tail (the best case of §4.4) has no trained model to ship.
-DEFAULT_CASE = "head_alone"
+# The robot's own configuration: head and passive tail, both angular velocities (the best case of §4.4).
+DEFAULT_CASE = "head_and_tail"
 
 
 def _stamp(t: float) -> Time:
