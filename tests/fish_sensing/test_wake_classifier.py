@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -185,3 +187,17 @@ def test_train_command_writes_loadable_models_and_a_manifest(tmp_path):
     (out / manifest["models"]["head/st"]["file"]).write_bytes(b"tampered")
     with pytest.raises(ValueError, match="sha256"):
         wake_classifier.ship(out, shipped)
+
+
+def test_learning_rate_decay_changes_training_and_is_validated(data):
+    d = data["head"]
+    spec = wake_classifier.make_spec(d, "st")
+    base = TrainConfig(train_per_run=10, val_per_run=5, val_every=1, max_iterations=3)
+    a, _ = wake_classifier.train_once(d, spec, base, seed=11)
+    b, _ = wake_classifier.train_once(d, spec, replace(base, lr_decay=0.5), seed=11)
+    # same seed, same first step; the later, smaller steps leave other weights
+    assert not torch.equal(next(iter(a.parameters())), next(iter(b.parameters())))
+    with pytest.raises(ValueError, match="lr_decay"):
+        TrainConfig(lr_decay=0.0)
+    with pytest.raises(ValueError, match="lr_decay"):
+        TrainConfig(lr_decay=1.5)

@@ -166,6 +166,9 @@ class TrainConfig:
     max_iterations: int = 400
     batch_size: int = 64
     learning_rate: float = 1e-3
+    # Learning rate multiplied by this after every iteration (1: constant). A decaying rate calms the
+    # late validation-loss jitter that otherwise trips the 1.2 x minimum stop long before convergence.
+    lr_decay: float = 1.0
     restarts: int = 5  # K: networks trained from random weights; the best is kept
     select_windows: int = 60000  # total validation windows ranking the K networks
     seed: int = 0
@@ -175,6 +178,8 @@ class TrainConfig:
             raise ValueError("restarts, max_iterations and val_every must be at least 1")
         if self.stop_factor <= 1.0:
             raise ValueError(f"stop_factor must exceed 1, got {self.stop_factor}")
+        if not 0.0 < self.lr_decay <= 1.0:
+            raise ValueError(f"lr_decay must be in (0, 1], got {self.lr_decay}")
 
 
 @dataclass
@@ -206,6 +211,7 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
     rng = np.random.default_rng(seed)
     net = WakeNet(spec)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
+    sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=cfg.lr_decay)
     best_loss, best_state, history = math.inf, None, []
     for it in range(1, cfg.max_iterations + 1):
         net.train()
@@ -217,6 +223,7 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
             opt.zero_grad()
             loss_fn(net(x[idx]), y[idx]).backward()
             opt.step()
+        sched.step()
         if it % cfg.val_every == 0:
             val = evaluate(net, data.draw("validation", cfg.val_per_run, rng))["loss"]
             history.append((it, val))
@@ -388,6 +395,7 @@ def _train_command(argv=None) -> int:
     ap.add_argument("--restarts", type=int, default=TrainConfig.restarts, help="K, networks per data case and task")
     ap.add_argument("--max-iterations", type=int, default=TrainConfig.max_iterations)
     ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
+    ap.add_argument("--lr-decay", type=float, default=TrainConfig.lr_decay, help="learning-rate factor per iteration")
     ap.add_argument("--seed", type=int, default=0, help="seed of the dataset and of the training")
     ap.add_argument("--distances", type=float, nargs="+", default=None, help="subset of D [m]")
     ap.add_argument("--duration", type=float, default=DatasetConfig.duration, help="recorded seconds per run")
@@ -428,6 +436,7 @@ def _train_command(argv=None) -> int:
         restarts=args.restarts,
         max_iterations=args.max_iterations,
         batch_size=args.batch_size,
+        lr_decay=args.lr_decay,
         train_per_run=args.train_per_run,
         select_windows=args.select_windows,
         seed=args.seed,
