@@ -14,53 +14,14 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("fish_msgs.msg")
 
+from lockstep_recording import record_lockstep  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from rclpy.qos import QoSProfile  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
-from fish_msgs.msg import LateralLine, ObstacleEstimate, TorqueCommand  # noqa: E402
+from fish_msgs.msg import LateralLine, ObstacleEstimate  # noqa: E402
 from fish_sensing import obstacle_estimators as oe  # noqa: E402
 
 PERIODS = 50  # control periods of 0.1 s: 5 s of simulated time, 200 lateral-line samples at 40 Hz
-
-
-def record(ros, folder) -> None:
-    from fish_bringup.nodes.recorder import RecorderNode
-    from fish_sim.nodes.simulator import SimulatorNode
-
-    sim = ros.add(
-        SimulatorNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("scenario", value="obstacle"),
-                Parameter("time_mode", value="lockstep"),
-                Parameter("control_period", value=0.1),
-                Parameter("obstacle.b", value=5.0),
-                Parameter("obstacle.d", value=0.4),
-            ],
-        )
-    )
-    rec = ros.add(
-        RecorderNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("output", value=str(folder)),
-                Parameter("topics", value=["/fish/lateral_line"]),
-            ],
-        )
-    )
-    driver = ros.node("obstacle_bag_driver")
-    cmd = driver.create_publisher(TorqueCommand, "/fish/torque_cmd", QoSProfile(depth=10))
-    assert ros.spin_until(lambda: cmd.get_subscription_count() > 0 and "/fish/lateral_line" in rec.subs, timeout=10.0)
-    for _ in range(PERIODS):
-        n = rec.writer.message_count
-        cmd.publish(TorqueCommand(torque=0.0))
-        # the period's four samples are written before the next command: the bag has every sample
-        assert ros.spin_until(lambda n=n: rec.writer.message_count >= n + 4, timeout=30.0, step=0.001)
-    assert not sim.paused, "the obstacle simulation diverged"
-    ros.executor.remove_node(rec)
-    ros.nodes.remove(rec)
-    rec.destroy_node()  # closes the bag
 
 
 def test_recorded_obstacle_bag_replays_to_the_offline_estimates(ros, tmp_path):
@@ -69,7 +30,8 @@ def test_recorded_obstacle_bag_replays_to_the_offline_estimates(ros, tmp_path):
     from fish_sensing.nodes.koopman_localizer import KoopmanLocalizerNode
 
     bag = tmp_path / "obstacle_bag"
-    record(ros, bag)
+    # four lateral-line samples (40 Hz) per control period of 0.1 s
+    record_lockstep(ros, bag, "obstacle", {"b": 5.0, "d": 0.4}, "/fish/lateral_line", 4, PERIODS)
     msgs = [deserialize_message(m.data, LateralLine) for m in read_messages(bag, ["/fish/lateral_line"], False)]
     assert len(msgs) >= PERIODS * 4
     times = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])

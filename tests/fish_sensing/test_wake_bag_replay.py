@@ -14,11 +14,12 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("fish_msgs.msg")
 
+from lockstep_recording import record_lockstep  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
-from rclpy.qos import QoSProfile, qos_profile_sensor_data  # noqa: E402
+from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
-from fish_msgs.msg import BodyKinematics, TorqueCommand, WakeEstimate  # noqa: E402
+from fish_msgs.msg import BodyKinematics, WakeEstimate  # noqa: E402
 from fish_sensing import wake_cases  # noqa: E402
 from fish_sensing.nodes.wake_classifier import WakeClassifierNode, kinematics_values  # noqa: E402
 from fish_sensing.wake_classifier import WakeClassifier, model_filename, shipped_model_dir  # noqa: E402
@@ -30,46 +31,13 @@ PERIODS = 70  # control periods of 0.1 s: 7 s of simulated time, 210 kinematics 
 
 
 def record(ros, folder, body_case: str) -> None:
-    from fish_bringup.nodes.recorder import RecorderNode
     from fish_sim import scenario as scenarios
-    from fish_sim.nodes.simulator import SimulatorNode
 
     if "wake_tunnel" not in scenarios.names():
         pytest.fail("the wake_tunnel scenario is not in the registry")
-    sim = ros.add(
-        SimulatorNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("scenario", value="wake_tunnel"),
-                Parameter("time_mode", value="lockstep"),
-                Parameter("control_period", value=0.1),
-                Parameter("wake_tunnel.body_case", value=body_case),
-                Parameter("wake_tunnel.T", value=1.5),
-                Parameter("wake_tunnel.A_deg", value=40.0),
-            ],
-        )
-    )
-    rec = ros.add(
-        RecorderNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("output", value=str(folder)),
-                Parameter("topics", value=["/fish/kinematics"]),
-            ],
-        )
-    )
-    helper = ros.node("wake_bag_driver")
-    cmd = helper.create_publisher(TorqueCommand, "/fish/torque_cmd", QoSProfile(depth=10))
-    assert ros.spin_until(lambda: cmd.get_subscription_count() > 0 and "/fish/kinematics" in rec.subs, timeout=10.0)
-    for _ in range(PERIODS):
-        n = rec.writer.message_count
-        cmd.publish(TorqueCommand(torque=0.0))
-        # wait for the period's three samples to be written: the bag has every sample
-        assert ros.spin_until(lambda n=n: rec.writer.message_count >= n + 3, timeout=30.0, step=0.001)
-    assert not sim.paused, "the wake_tunnel simulation diverged"
-    ros.executor.remove_node(rec)
-    ros.nodes.remove(rec)
-    rec.destroy_node()  # closes the bag
+    values = {"body_case": body_case, "T": 1.5, "A_deg": 40.0}
+    # three kinematics samples (30 Hz) per control period of 0.1 s
+    record_lockstep(ros, folder, "wake_tunnel", values, "/fish/kinematics", 3, PERIODS)
 
 
 def test_replayed_bag_matches_the_offline_classifier(ros, tmp_path):
