@@ -166,9 +166,7 @@ class TrainConfig:
     max_iterations: int = 400
     batch_size: int = 64
     learning_rate: float = 1e-3
-    # Learning rate multiplied by this after every iteration (1: constant). A decaying rate calms the
-    # late validation-loss jitter that otherwise trips the 1.2 x minimum stop long before convergence.
-    lr_decay: float = 1.0
+    lr_decay: float = 1.0  # learning rate multiplied by this after every iteration (1: constant, as shipped)
     restarts: int = 5  # K: networks trained from random weights; the best is kept
     select_windows: int = 60000  # total validation windows ranking the K networks
     seed: int = 0

@@ -130,9 +130,9 @@ class DatasetConfig:
         d = asdict(self)
         for name in ("amplitudes_deg", "periods", "flow_speeds", "distances", "body_cases", "lever_arm"):
             d.pop(name)
-        # The scenario's own defaults (geometry, time step, ...) change the data too: a changed default
-        # must not reuse runs simulated before it.
-        # The parameters each run sets itself (_scenario_values) are left out.
+        # The scenario's defaults (geometry, time step, ...) change the data too, so a changed default
+        # does not reuse runs simulated before it; the parameters each run sets (_scenario_values) are
+        # left out.
         per_run = ("A_deg", "T", "u_inf", "D", "body_case")
         d["scenario_defaults"] = {k: v for k, v in _scenario(self).defaults().items() if k not in per_run}
         return hashlib.sha256(json.dumps(d, sort_keys=True, default=str).encode()).hexdigest()[:12]
