@@ -349,6 +349,13 @@ class WakeClassifier:
 # --- command line: train and ship ---------------------------------------------------------
 
 
+def read_manifest(path: Path) -> dict:
+    """The wake manifest at ``path``; empty if absent or in the older one-dataset layout (whose models
+    are then retrained or dropped)."""
+    manifest = json.loads(path.read_text()) if path.is_file() else {"models": {}}
+    return {"models": {}} if "dataset" in manifest else manifest
+
+
 def ship(source: Path, target: Path | None = None) -> list[str]:
     """Copy the models of ``source``'s manifest into ``target`` (default: the shipped folder) and merge
     their manifest entries; each file is checked against its recorded sha256. Returns the entries shipped.
@@ -361,9 +368,7 @@ def ship(source: Path, target: Path | None = None) -> list[str]:
     source, target = Path(source), Path(target or shipped_model_dir())
     src = json.loads((source / "wake_manifest.json").read_text())
     path = target / "wake_manifest.json"
-    dst = json.loads(path.read_text()) if path.is_file() else {"models": {}}
-    if "dataset" in dst:
-        dst = {"models": {}}  # the older one-dataset layout
+    dst = read_manifest(path)
     for key, entry in src["models"].items():
         data = (source / entry["file"]).read_bytes()
         if hashlib.sha256(data).hexdigest() != entry["sha256"]:
@@ -423,9 +428,7 @@ def _train_command(argv=None) -> int:
         ds_kwargs["distances"] = tuple(args.distances)
     ds_config = small_config(**ds_kwargs) if args.small else DatasetConfig(**ds_kwargs)
     manifest_path = args.out / "wake_manifest.json"
-    manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"models": {}}
-    if "dataset" in manifest:
-        manifest = {"models": {}}  # the older one-dataset layout: its models are retrained or dropped
+    manifest = read_manifest(manifest_path)
     command = "python -m fish_sensing.wake_classifier " + " ".join(argv if argv is not None else sys.argv[1:])
     t0 = time.perf_counter()
     dataset = generate(ds_config, args.cache, processes=args.processes)
