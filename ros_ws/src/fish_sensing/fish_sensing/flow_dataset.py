@@ -36,6 +36,7 @@ import numpy as np
 
 from fish_sensing.paths import data_path
 from fish_sim.models import P_ATM, pressure_sample  # absolute pressure, as the scenarios report it
+from fish_sim.physics.panel.threads import single_blas_thread
 
 CASES = ("free", "forced")
 
@@ -400,11 +401,12 @@ def _simulate(cfg, param: float) -> FlowRun:
 
 def _job(args):
     cfg, param = args
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
     path = run_path(cfg, param)
     if not path.exists():
         try:
-            save_run(_simulate(cfg, param), path)
+            with single_blas_thread():
+                run = _simulate(cfg, param)
+            save_run(run, path)
         except (FloatingPointError, ValueError, np.linalg.LinAlgError) as e:
             # A diverging panel-method run is reported and left out, not the whole dataset.
             return f"failed: {param}: {e}"

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from fish_sensing.paths import data_path
+from fish_sim.physics.panel.threads import single_blas_thread
 
 SPLITS = ("train", "val", "test")
 
@@ -217,7 +218,8 @@ def _job(args) -> tuple[str, str | None]:
     path = Path(path)
     if not path.is_file():
         try:
-            run = simulate(config, b, d, seed)
+            with single_blas_thread():
+                run = simulate(config, b, d, seed)
         except (RuntimeError, ValueError, FloatingPointError) as err:
             # SimulationDiverged is a RuntimeError; the run is dropped, not the whole dataset.
             reason = f"{type(err).__name__}: {err}"

@@ -27,6 +27,7 @@ import numpy as np
 
 from fish_sensing import wake_cases
 from fish_sensing.wake_cases import DataCase
+from fish_sim.physics.panel.threads import single_blas_thread
 
 AMPLITUDES_DEG = (20.0, 30.0, 40.0)  # A [deg], eq. 4.2
 PERIODS = (1.5, 2.0, 2.5)  # T [s]
@@ -235,7 +236,8 @@ def _simulate_and_cache(job):
     spec, config, cache_dir = job
     path = _cache_path(cache_dir, spec)
     try:
-        run = simulate_run(spec, config)
+        with single_blas_thread():
+            run = simulate_run(spec, config)
     except (ArithmeticError, ValueError, RuntimeError) as err:
         # A diverged simulation leaves a record instead of data; generate(retry_failed=True) tries again.
         reason = f"{type(err).__name__}: {err}"
