@@ -96,6 +96,16 @@ def test_early_stopping_keeps_the_best_and_stops_past_1_2_of_the_minimum(data, m
     assert rec["best_val_loss"] == 2.0
     for k, v in net.state_dict().items():
         assert torch.equal(v, kept[2.0][k])
+    # With a floor, the rule waits: the jump at iteration 6 no longer stops it, the best (0.5) is kept.
+    losses = iter([5.0, 3.0, 2.0, 2.3, 2.39, 2.41, 1.0, 0.5, 0.55, 0.61])
+    cfg = TrainConfig(train_per_run=5, val_per_run=2, val_every=1, max_iterations=50, min_iterations=8)
+    net, rec = wake_classifier.train_once(d, wake_classifier.make_spec(d, "params"), cfg, seed=1)
+    assert rec["iterations"] == 10  # 0.61 > 1.2 * 0.5, at iteration 10 >= 8
+    assert rec["best_val_loss"] == 0.5
+    for k, v in net.state_dict().items():
+        assert torch.equal(v, kept[0.5][k])
+    with pytest.raises(ValueError, match="min_iterations"):
+        TrainConfig(max_iterations=10, min_iterations=11)
     monkeypatch.setattr(wake_classifier, "evaluate", real_evaluate)
 
 

@@ -163,6 +163,10 @@ class TrainConfig:
     val_per_run: int = 150  # validation windows per run for early stopping
     val_every: int = 5  # iterations between validation checks
     stop_factor: float = 1.2  # stop when the validation loss exceeds stop_factor x its minimum
+    # The rule may only stop training from this iteration on (0: from the start, as §4.3). Ours, like
+    # the 200-epoch floor of §5.4.5: on the simulated wakes the validation loss jitters by more than
+    # 20 % while accuracy still rises, and the plain rule stopped training at about 200 iterations.
+    min_iterations: int = 0
     max_iterations: int = 400
     batch_size: int = 64
     learning_rate: float = 1e-3
@@ -174,6 +178,8 @@ class TrainConfig:
     def __post_init__(self):
         if self.restarts < 1 or self.max_iterations < 1 or self.val_every < 1:
             raise ValueError("restarts, max_iterations and val_every must be at least 1")
+        if not 0 <= self.min_iterations <= self.max_iterations:
+            raise ValueError(f"min_iterations must be in [0, max_iterations], got {self.min_iterations}")
         if self.stop_factor <= 1.0:
             raise ValueError(f"stop_factor must exceed 1, got {self.stop_factor}")
         if not 0.0 < self.lr_decay <= 1.0:
@@ -227,7 +233,7 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
             history.append((it, val))
             if val < best_loss:
                 best_loss, best_state = val, {k: v.clone() for k, v in net.state_dict().items()}
-            elif val > cfg.stop_factor * best_loss:
+            elif it >= cfg.min_iterations and val > cfg.stop_factor * best_loss:
                 break
     if best_state is not None:
         net.load_state_dict(best_state)
@@ -397,6 +403,9 @@ def _train_command(argv=None) -> int:
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
     ap.add_argument("--restarts", type=int, default=TrainConfig.restarts, help="K, networks per data case and task")
     ap.add_argument("--max-iterations", type=int, default=TrainConfig.max_iterations)
+    ap.add_argument(
+        "--min-iterations", type=int, default=TrainConfig.min_iterations, help="early stopping only from here on"
+    )
     ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
     ap.add_argument("--lr-decay", type=float, default=TrainConfig.lr_decay, help="learning-rate factor per iteration")
     ap.add_argument("--seed", type=int, default=0, help="seed of the dataset and of the training")
@@ -436,6 +445,7 @@ def _train_command(argv=None) -> int:
     cfg = TrainConfig(
         restarts=args.restarts,
         max_iterations=args.max_iterations,
+        min_iterations=args.min_iterations,
         batch_size=args.batch_size,
         lr_decay=args.lr_decay,
         train_per_run=args.train_per_run,
