@@ -117,3 +117,18 @@ def test_generation_of_some_splits_only(generated):
     np.testing.assert_array_equal(only.test[1].pressure, data.test[1].pressure)
     with pytest.raises(ValueError, match="splits must be among"):
         od.generate(config, splits=("training",))
+
+
+def test_each_run_is_simulated_with_one_blas_thread(generated, tmp_path, monkeypatch):
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    config, _ = generated
+    seen, real = [], od.simulate
+
+    def spy(*args, **kwargs):
+        seen.append(max(i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(od, "simulate", spy)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        od.generate(replace(config, cache_dir=str(tmp_path)), processes=1, show_progress=False, splits=("val",))
+    assert seen and set(seen) == {1}

@@ -169,3 +169,19 @@ def test_st_labels_use_the_lever_the_scenario_reports(scenario, tmp_path):
     for (a, t, u), st in zip(ds.strouhal_combos, ds.strouhal_values):
         assert st == pytest.approx(wake_dataset.strouhal(t, u, a, LEVER))
     assert ds.label_values["St"] == ds.strouhal_values
+
+
+def test_each_run_is_simulated_with_one_blas_thread(scenario, tmp_path, monkeypatch):
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    seen, real = [], wake_dataset.simulate_run
+
+    def spy(*args):
+        seen.append(max(i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"))
+        return real(*args)
+
+    monkeypatch.setattr(wake_dataset, "simulate_run", spy)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
+        wake_dataset.generate(small_config(scenario, duration=50.0), tmp_path, processes=1, progress=False)
+        after = max(i["num_threads"] for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas")
+    assert seen and set(seen) == {1}
+    assert after == 2  # the limit is scoped to the simulation, not left on the caller
