@@ -34,4 +34,5 @@ def test_installed_simulator_publishes_and_obeys_torque(ros, simulator_process):
     assert received[-1].header.stamp.sec + received[-1].header.stamp.nanosec * 1e-9 > 0.0
 
     simulator_process.send_signal(signal.SIGINT)
-    assert simulator_process.wait(timeout=10) == 0
+    out, _ = simulator_process.communicate(timeout=10)
+    assert simulator_process.returncode == 0, f"exit {simulator_process.returncode} after SIGINT:\n{out[-4000:]}"

@@ -55,6 +55,11 @@ def spin_node(node_factory, args=None) -> None:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while a callback ran, and its publish on the closed context
+        # failed (RCLError): that is the shutdown that was asked for, not an error of the node.
     finally:
         if node is not None:
             node.destroy_node()
