@@ -107,7 +107,7 @@ def plot_network_scatter(manifest: dict, out: Path) -> Path | None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(9, 5))
-    markers = dict(zip(wake_cases.CASE_NAMES, "^v os<>"))
+    markers = dict(zip(wake_cases.CASE_NAMES, "^vDos<"))
     any_point = False
     for ci, case in enumerate(wake_cases.CASE_NAMES):
         for xi, h in enumerate(LABEL_NAMES):
