@@ -109,6 +109,36 @@ def test_early_stopping_keeps_the_best_and_stops_past_1_2_of_the_minimum(data, m
     monkeypatch.setattr(wake_classifier, "evaluate", real_evaluate)
 
 
+def test_keep_accuracy_keeps_the_most_accurate_checkpoint_and_still_stops_on_the_loss(data, monkeypatch):
+    # (loss, accuracy of every head): the loss is lowest at check 2, accuracy best at check 6, where the
+    # loss rule stops training (the checkpoint it just scored counts; 0.99 at check 7 is never reached)
+    script = iter([(3.0, 0.5), (1.0, 0.7), (1.1, 0.8), (1.15, 0.9), (1.19, 0.85), (1.3, 0.95), (0.9, 0.99)])
+    kept = {}
+
+    def scripted(net, windows):
+        loss, acc = next(script)
+        kept[acc] = {k: v.clone() for k, v in net.state_dict().items()}
+        return {"loss": loss, "T": acc, "A": acc, "u_inf": acc}
+
+    monkeypatch.setattr(wake_classifier, "evaluate", scripted)
+    d = data["head"]
+    spec = wake_classifier.make_spec(d, "params")
+    cfg = TrainConfig(train_per_run=5, val_per_run=2, val_every=1, max_iterations=50, keep="accuracy")
+    net, rec = wake_classifier.train_once(d, spec, cfg, seed=1)
+    assert rec["iterations"] == 6  # 1.3 > 1.2 * 1.0
+    assert rec["best_val_loss"] == 1.0 and rec["kept_iteration"] == 6
+    for k, v in net.state_dict().items():
+        assert torch.equal(v, kept[0.95][k])
+    # the default keeps the lowest loss (check 2) from the same scores
+    script = iter([(3.0, 0.5), (1.0, 0.7), (1.1, 0.8), (1.15, 0.9), (1.19, 0.85), (1.3, 0.95), (0.9, 0.99)])
+    net, rec = wake_classifier.train_once(d, spec, replace(cfg, keep="loss"), seed=1)
+    assert rec["iterations"] == 6 and rec["kept_iteration"] == 2
+    for k, v in net.state_dict().items():
+        assert torch.equal(v, kept[0.7][k])
+    with pytest.raises(ValueError, match="keep"):
+        TrainConfig(keep="last")
+
+
 def test_training_learns_the_synthetic_wake_and_is_seeded(data):
     d = data["head_and_tail"]
     res = wake_classifier.train_best_of_k(d, "params", TINY)

@@ -155,6 +155,9 @@ def confusion(net: WakeNet, windows: WindowSet, head: str) -> np.ndarray:
     return c / np.maximum(c.sum(1, keepdims=True), 1.0)
 
 
+KEEP = ("loss", "accuracy")  # TrainConfig.keep
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Training of §4.3. Window counts are per run (experiment)."""
@@ -168,6 +171,10 @@ class TrainConfig:
     # 20 % while accuracy still rises, and the plain rule stopped training at about 200 iterations.
     min_iterations: int = 0
     max_iterations: int = 400
+    # Which checkpoint a training keeps: "loss", the lowest validation loss (§4.3), or "accuracy", the
+    # highest mean validation accuracy over the heads (ties: lower loss). On the simulated wakes the
+    # cross-entropy rises from overconfidence while accuracy still climbs, so "loss" keeps an early network.
+    keep: str = "loss"
     batch_size: int = 64
     learning_rate: float = 1e-3
     lr_decay: float = 1.0  # learning rate multiplied by this after every iteration (1: constant, as shipped)
@@ -184,6 +191,8 @@ class TrainConfig:
             raise ValueError(f"stop_factor must exceed 1, got {self.stop_factor}")
         if not 0.0 < self.lr_decay <= 1.0:
             raise ValueError(f"lr_decay must be in (0, 1], got {self.lr_decay}")
+        if self.keep not in KEEP:
+            raise ValueError(f"keep must be one of {KEEP}, got {self.keep!r}")
 
 
 @dataclass
@@ -217,6 +226,7 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
     opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
     sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=cfg.lr_decay)
     best_loss, best_state, history = math.inf, None, []
+    best_key, best_it = None, 0
     for it in range(1, cfg.max_iterations + 1):
         net.train()
         w = data.draw("train", cfg.train_per_run, rng)
@@ -229,15 +239,19 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
             opt.step()
         sched.step()
         if it % cfg.val_every == 0:
-            val = evaluate(net, data.draw("validation", cfg.val_per_run, rng))["loss"]
+            scores = evaluate(net, data.draw("validation", cfg.val_per_run, rng))
+            val = scores["loss"]
             history.append((it, val))
-            if val < best_loss:
-                best_loss, best_state = val, {k: v.clone() for k, v in net.state_dict().items()}
-            elif it >= cfg.min_iterations and val > cfg.stop_factor * best_loss:
+            key = (-val,) if cfg.keep == "loss" else (selection_score(scores, spec.heads), -val)
+            if best_key is None or key > best_key:
+                best_key, best_it, best_state = key, it, {k: v.clone() for k, v in net.state_dict().items()}
+            best_loss = min(best_loss, val)
+            # the stopping rule of §4.3 watches the loss whichever checkpoint is kept
+            if it >= cfg.min_iterations and val > cfg.stop_factor * best_loss:
                 break
     if best_state is not None:
         net.load_state_dict(best_state)
-    return net, {"seed": seed, "iterations": it, "best_val_loss": best_loss, "history": history}
+    return net, {"seed": seed, "iterations": it, "kept_iteration": best_it, "best_val_loss": best_loss, "history": history}
 
 
 def selection_score(scores: dict[str, float], heads: tuple[str, ...]) -> float:
@@ -406,6 +420,9 @@ def _train_command(argv=None) -> int:
     ap.add_argument(
         "--min-iterations", type=int, default=TrainConfig.min_iterations, help="early stopping only from here on"
     )
+    ap.add_argument(
+        "--keep", choices=KEEP, default=TrainConfig.keep, help="checkpoint kept: lowest validation loss or best accuracy"
+    )
     ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
     ap.add_argument("--lr-decay", type=float, default=TrainConfig.lr_decay, help="learning-rate factor per iteration")
     ap.add_argument("--seed", type=int, default=0, help="seed of the dataset and of the training")
@@ -446,6 +463,7 @@ def _train_command(argv=None) -> int:
         restarts=args.restarts,
         max_iterations=args.max_iterations,
         min_iterations=args.min_iterations,
+        keep=args.keep,
         batch_size=args.batch_size,
         lr_decay=args.lr_decay,
         train_per_run=args.train_per_run,
