@@ -251,7 +251,13 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
                 break
     if best_state is not None:
         net.load_state_dict(best_state)
-    return net, {"seed": seed, "iterations": it, "kept_iteration": best_it, "best_val_loss": best_loss, "history": history}
+    return net, {
+        "seed": seed,
+        "iterations": it,
+        "kept_iteration": best_it,
+        "best_val_loss": best_loss,
+        "history": history,
+    }
 
 
 def selection_score(scores: dict[str, float], heads: tuple[str, ...]) -> float:
@@ -421,7 +427,10 @@ def _train_command(argv=None) -> int:
         "--min-iterations", type=int, default=TrainConfig.min_iterations, help="early stopping only from here on"
     )
     ap.add_argument(
-        "--keep", choices=KEEP, default=TrainConfig.keep, help="checkpoint kept: lowest validation loss or best accuracy"
+        "--keep",
+        choices=KEEP,
+        default=TrainConfig.keep,
+        help="checkpoint kept: lowest validation loss or best accuracy",
     )
     ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
     ap.add_argument("--lr-decay", type=float, default=TrainConfig.lr_decay, help="learning-rate factor per iteration")
