@@ -229,6 +229,43 @@ def test_train_command_writes_loadable_models_and_a_manifest(tmp_path):
         wake_classifier.ship(out, shipped)
 
 
+def test_restarts_trained_in_two_folders_join_into_the_best_of_all(tmp_path):
+    import json
+
+    base = ["--scenario", register(), "--small", "--duration", "50", "--cases", "head", "--tasks", "params"]
+    base += ["--max-iterations", "3", "--train-per-run", "5", "--test-per-run", "5", "--processes", "1"]
+    base += ["--select-windows", "80", "--cache", str(tmp_path / "cache")]
+
+    def train(name, *extra):
+        assert wake_classifier._train_command(base + ["--out", str(tmp_path / name), *extra]) == 0
+        return json.loads((tmp_path / name / "wake_manifest.json").read_text())["models"]["head/params"]
+
+    whole = train("whole", "--restarts", "3")
+    train("a", "--restarts", "2")
+    train("b", "--restarts", "1", "--first-restart", "2")
+    assert (
+        wake_classifier._train_command(
+            ["--ship-from", str(tmp_path / "a"), str(tmp_path / "b")] + ["--out", str(tmp_path / "joined")]
+        )
+        == 0
+    )
+    joined = json.loads((tmp_path / "joined" / "wake_manifest.json").read_text())["models"]["head/params"]
+    # the same seeds give the same networks, so the joined choice is the one a single run of 3 made
+    assert joined["sha256"] == whole["sha256"]
+    assert [r["restart"] for r in joined["restarts"]] == [0, 1, 2]
+    assert joined["best_restart"] == whole["best_restart"]
+    for r, w in zip(joined["restarts"], whole["restarts"]):
+        assert r["selection"] == w["selection"] and r["seed"] == w["seed"]
+    assert joined["train_config"]["restarts"] == 3 and len(joined["joined_from"]) == 2
+    assert (tmp_path / "joined" / joined["file"]).read_bytes() == (tmp_path / "whole" / whole["file"]).read_bytes()
+    # the same restart twice, or another training configuration, cannot be joined
+    with pytest.raises(ValueError, match="overlap"):
+        wake_classifier.ship([tmp_path / "a", tmp_path / "whole"], tmp_path / "bad")
+    train("c", "--restarts", "1", "--first-restart", "5", "--keep", "accuracy")
+    with pytest.raises(ValueError, match="configuration"):
+        wake_classifier.ship([tmp_path / "a", tmp_path / "c"], tmp_path / "bad")
+
+
 def test_learning_rate_decay_changes_training_and_is_validated(data):
     d = data["head"]
     spec = wake_classifier.make_spec(d, "st")

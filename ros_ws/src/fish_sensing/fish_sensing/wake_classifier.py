@@ -179,12 +179,18 @@ class TrainConfig:
     learning_rate: float = 1e-3
     lr_decay: float = 1.0  # learning rate multiplied by this after every iteration (1: constant, as shipped)
     restarts: int = 5  # K: networks trained from random weights; the best is kept
+    # Index of the first restart: restarts first_restart .. first_restart + K - 1 have the seeds they
+    # would have in one longer run, so K networks can be trained in several processes and joined by
+    # ship([dir, dir, ...]) into the best of all of them.
+    first_restart: int = 0
     select_windows: int = 60000  # total validation windows ranking the K networks
     seed: int = 0
 
     def __post_init__(self):
         if self.restarts < 1 or self.max_iterations < 1 or self.val_every < 1:
             raise ValueError("restarts, max_iterations and val_every must be at least 1")
+        if self.first_restart < 0:
+            raise ValueError(f"first_restart must be >= 0, got {self.first_restart}")
         if not 0 <= self.min_iterations <= self.max_iterations:
             raise ValueError(f"min_iterations must be in [0, max_iterations], got {self.min_iterations}")
         if self.stop_factor <= 1.0:
@@ -278,9 +284,10 @@ def train_best_of_k(
     per_run = max(1, cfg.select_windows // len(data.series))
     select = data.draw("validation", per_run, np.random.default_rng([cfg.seed, 1]))
     best, best_key, records = None, None, []
-    for k in range(cfg.restarts):
+    for k in range(cfg.first_restart, cfg.first_restart + cfg.restarts):
         seed = int(np.random.SeedSequence([cfg.seed, 2, k]).generate_state(1)[0])
         net, rec = train_once(data, spec, cfg, seed)
+        rec["restart"] = k
         rec["selection"] = evaluate(net, select)
         if test is not None:
             rec["test"] = evaluate(net, test)
@@ -289,7 +296,7 @@ def train_best_of_k(
         if log is not None:
             log(f"{spec.data_case}/{task} restart {k}: {rec['iterations']} iterations, selection {rec['selection']}")
         if best_key is None or key > best_key:
-            best, best_key, best_k = net, key, k
+            best, best_key, best_k = net, key, len(records) - 1  # an index into records
     return TrainResult(best, best_k, records, time.perf_counter() - t0)
 
 
@@ -382,29 +389,91 @@ def read_manifest(path: Path) -> dict:
     return {"models": {}} if "dataset" in manifest else manifest
 
 
-def ship(source: Path, target: Path | None = None) -> list[str]:
+def _best_key(entry: dict) -> tuple[float, float]:
+    """(selection score, -loss) of an entry's kept network: how train_best_of_k ranks networks."""
+    sel = entry["restarts"][entry["best_restart"]]["selection"]
+    heads = tuple(k for k in sel if k != "loss")
+    return selection_score(sel, heads), -sel["loss"]
+
+
+def _restart_indices(entry: dict) -> list[int]:
+    first = entry["train_config"].get("first_restart", 0)
+    return [r.get("restart", first + i) for i, r in enumerate(entry["restarts"])]
+
+
+def _join(key: str, entries: list[dict]) -> dict:
+    """One best-of-K entry from entries of one data case and task trained in separate folders.
+
+    They must share data and training but for their restart indices, which must not overlap (the same
+    index is the same seed). The entry keeps the best network by its validation selection, as if all
+    restarts had run in one process; the test scores of the others play no part.
+    """
+    ref = entries[0]
+
+    def same(e):
+        cfg = {k: v for k, v in e["train_config"].items() if k not in ("restarts", "first_restart")}
+        return (e["dataset_digest"], e["dataset"], cfg, e["test_per_run"])
+
+    for e in entries[1:]:
+        if same(e) != same(ref):
+            raise ValueError(f"{key}: entries differ in dataset or training configuration, cannot join them")
+    indices = [i for e in entries for i in _restart_indices(e)]
+    if len(set(indices)) != len(indices):
+        raise ValueError(f"{key}: restart indices {sorted(indices)} overlap (the same seeds trained twice)")
+    win = max(range(len(entries)), key=lambda i: _best_key(entries[i]))
+    restarts, history, best = [], [], 0
+    for i, e in enumerate(entries):
+        if i == win:
+            best = len(restarts) + e["best_restart"]
+        for r, idx in zip(e["restarts"], _restart_indices(e)):
+            restarts.append({**r, "restart": idx})
+        history += e["validation_history"]
+    joined = dict(entries[win])
+    joined.update(
+        best_restart=best,
+        restarts=restarts,
+        validation_history=history,
+        train_seconds=round(sum(e["train_seconds"] for e in entries), 1),
+        train_config={**ref["train_config"], "restarts": len(restarts), "first_restart": min(indices)},
+        joined_from=[{"command": e["command"], "date": e["date"], "restarts": _restart_indices(e)} for e in entries],
+    )
+    return joined
+
+
+def ship(source, target: Path | None = None) -> list[str]:
     """Copy the models of ``source``'s manifest into ``target`` (default: the shipped folder) and merge
     their manifest entries; each file is checked against its recorded sha256. Returns the entries shipped.
 
     Data cases trained in separate folders (in parallel, or from different datasets) join one manifest.
+    ``source`` may be several folders: a data case and task found in more than one is the best of all
+    their restarts (see _join), as if one run had trained them all.
     """
     import hashlib
     import shutil
 
-    source, target = Path(source), Path(target or shipped_model_dir())
-    src = json.loads((source / "wake_manifest.json").read_text())
+    sources = [Path(source)] if isinstance(source, (str, Path)) else [Path(x) for x in source]
+    target = Path(target or shipped_model_dir())
+    found: dict[str, list[tuple[Path, dict]]] = {}
+    extra = {}
+    for folder in sources:
+        src = json.loads((folder / "wake_manifest.json").read_text())
+        for key, entry in src["models"].items():
+            data = (folder / entry["file"]).read_bytes()
+            if hashlib.sha256(data).hexdigest() != entry["sha256"]:
+                raise ValueError(f"{folder / entry['file']} does not match the sha256 of its manifest entry {key}")
+            found.setdefault(key, []).append((folder, entry))
+        extra.update({k: v for k, v in src.items() if k != "models"})
     path = target / "wake_manifest.json"
     dst = read_manifest(path)
-    for key, entry in src["models"].items():
-        data = (source / entry["file"]).read_bytes()
-        if hashlib.sha256(data).hexdigest() != entry["sha256"]:
-            raise ValueError(f"{source / entry['file']} does not match the sha256 of its manifest entry {key}")
-        target.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(source / entry["file"], target / entry["file"])
+    target.mkdir(parents=True, exist_ok=True)
+    for key, items in found.items():
+        entry = items[0][1] if len(items) == 1 else _join(key, [e for _, e in items])
+        folder = next(f for f, e in items if e["sha256"] == entry["sha256"])
+        shutil.copyfile(folder / entry["file"], target / entry["file"])
         dst["models"][key] = entry
-    dst.update({k: v for k, v in src.items() if k != "models"})
+    dst.update(extra)
     path.write_text(json.dumps(dst, indent=1, default=str) + "\n")
-    return sorted(src["models"])
+    return sorted(found)
 
 
 def _train_command(argv=None) -> int:
@@ -422,6 +491,9 @@ def _train_command(argv=None) -> int:
     ap.add_argument("--cases", nargs="+", default=list(wake_cases.CASE_NAMES), choices=wake_cases.CASE_NAMES)
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
     ap.add_argument("--restarts", type=int, default=TrainConfig.restarts, help="K, networks per data case and task")
+    ap.add_argument(
+        "--first-restart", type=int, default=TrainConfig.first_restart, help="index (seed) of the first restart"
+    )
     ap.add_argument("--max-iterations", type=int, default=TrainConfig.max_iterations)
     ap.add_argument(
         "--min-iterations", type=int, default=TrainConfig.min_iterations, help="early stopping only from here on"
@@ -447,7 +519,11 @@ def _train_command(argv=None) -> int:
     ap.add_argument("--test-per-run", type=int, default=200)
     ap.add_argument("--out", type=Path, default=shipped_model_dir())
     ap.add_argument(
-        "--ship-from", type=Path, metavar="DIR", help="only copy DIR's models and manifest entries to --out"
+        "--ship-from",
+        type=Path,
+        nargs="+",
+        metavar="DIR",
+        help="only copy DIR's models and manifest entries to --out; with several DIRs, the best of their restarts",
     )
     args = ap.parse_args(argv)
     if args.ship_from:
@@ -470,6 +546,7 @@ def _train_command(argv=None) -> int:
     gen_s = time.perf_counter() - t0
     cfg = TrainConfig(
         restarts=args.restarts,
+        first_restart=args.first_restart,
         max_iterations=args.max_iterations,
         min_iterations=args.min_iterations,
         keep=args.keep,
