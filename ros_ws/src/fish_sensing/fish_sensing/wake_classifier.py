@@ -248,7 +248,7 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
             scores = evaluate(net, data.draw("validation", cfg.val_per_run, rng))
             val = scores["loss"]
             history.append((it, val))
-            key = (-val,) if cfg.keep == "loss" else (selection_score(scores, spec.heads), -val)
+            key = (-val,) if cfg.keep == "loss" else selection_key(scores, spec.heads)
             if best_key is None or key > best_key:
                 best_key, best_it, best_state = key, it, {k: v.clone() for k, v in net.state_dict().items()}
             best_loss = min(best_loss, val)
@@ -271,6 +271,11 @@ def selection_score(scores: dict[str, float], heads: tuple[str, ...]) -> float:
     return float(np.mean([scores[h] for h in heads]))
 
 
+def selection_key(scores: dict[str, float], heads: tuple[str, ...]) -> tuple[float, float]:
+    """How networks are ranked: by selection_score, ties broken by the lower loss."""
+    return selection_score(scores, heads), -scores["loss"]
+
+
 def train_best_of_k(
     data: CaseData, task: str, cfg: TrainConfig = TrainConfig(), log=None, test: WindowSet | None = None
 ) -> TrainResult:
@@ -291,7 +296,7 @@ def train_best_of_k(
         rec["selection"] = evaluate(net, select)
         if test is not None:
             rec["test"] = evaluate(net, test)
-        key = (selection_score(rec["selection"], spec.heads), -rec["selection"]["loss"])
+        key = selection_key(rec["selection"], spec.heads)
         records.append(rec)
         if log is not None:
             log(f"{spec.data_case}/{task} restart {k}: {rec['iterations']} iterations, selection {rec['selection']}")
@@ -390,10 +395,9 @@ def read_manifest(path: Path) -> dict:
 
 
 def _best_key(entry: dict) -> tuple[float, float]:
-    """(selection score, -loss) of an entry's kept network: how train_best_of_k ranks networks."""
+    """selection_key of an entry's kept network, as train_best_of_k ranked it."""
     sel = entry["restarts"][entry["best_restart"]]["selection"]
-    heads = tuple(k for k in sel if k != "loss")
-    return selection_score(sel, heads), -sel["loss"]
+    return selection_key(sel, tuple(k for k in sel if k != "loss"))
 
 
 def _restart_indices(entry: dict) -> list[int]:
