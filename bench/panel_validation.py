@@ -2,7 +2,10 @@
 
 Prints each case and, as its last line, a JSON object with circle_cp_max_err, joukowski_cp_rms_err,
 joukowski_cl_rel_err, ellipse_added_mass_rel_err, kelvin_max_abs, wagner_max_err, theodorsen_amp_rel_err,
-theodorsen_phase_err_deg (worst of k = 0.2 and 0.5) and coast_energy_rel_drift.
+theodorsen_phase_err_deg (worst of k = 0.2 and 0.5), coast_energy_rel_drift, two_circle_interaction_rel_err
+(interaction added mass of two circles 10 radii apart against the dipole result) and
+hinged_pair_energy_rel_drift (|energy change| of a hinged head and tail in still fluid, implicit coupling;
+the lagged coupling's is printed beside it).
 Run: .venv/bin/python bench/panel_validation.py
 """
 
@@ -30,6 +33,8 @@ BOUNDS = {
     "theodorsen_amp_rel_err": 0.08,
     "theodorsen_phase_err_deg": 6.0,
     "coast_energy_rel_drift": 1e-4,
+    "two_circle_interaction_rel_err": 0.01,
+    "hinged_pair_energy_rel_drift": 0.01,
 }
 
 
@@ -56,6 +61,13 @@ def main():
     drift, vend = v.coast_energy_drift(n_panels=80, dt=0.02, body_lengths=20.0)
     res["coast_energy_rel_drift"] = drift
     print(f"coasting NACA 0018, 20 chords: energy drift {drift:.3g} (velocity (1, 0.3, 2) -> {vend.round(3)})")
+    res["two_circle_interaction_rel_err"] = v.two_circle_interaction_error(256, 10.0)
+    print(f"two circles 10 radii apart, 256 panels: interaction added mass rel. error "
+          f"{res['two_circle_interaction_rel_err']:.3g}")
+    drifts = {c: v.hinged_pair_energy_drift(c, 1.0) for c in ("implicit", "lagged")}
+    res["hinged_pair_energy_rel_drift"] = abs(drifts["implicit"])
+    print(f"hinged head and tail 1 cm apart, 3 s in still fluid: energy change {drifts['implicit']:+.3g} implicit, "
+          f"{drifts['lagged']:+.3g} lagged")
     for k, b in BOUNDS.items():
         print(f"  {k:28s} {res[k]:10.3g}  bound {b:g}  {'ok' if res[k] <= b else 'FAIL'}")
     print(f"({time.perf_counter() - t0:.1f} s)")

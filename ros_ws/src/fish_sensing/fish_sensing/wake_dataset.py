@@ -166,6 +166,9 @@ class WakeRun:
     t: np.ndarray
     rates: np.ndarray
     channels: tuple[str, ...]
+    # steps whose Kutta condition at some edge had no real root (the least pressure jump was shed); -1: not
+    # recorded (runs cached before it was)
+    kutta_vertex: int = -1
 
 
 def _channel_rates(kin, body_case: str) -> tuple[float, ...]:
@@ -215,7 +218,7 @@ def simulate_run(spec: RunSpec, config: DatasetConfig) -> WakeRun:
     sampled = np.column_stack([np.interp(grid, times, rates[:, c]) for c in range(rates.shape[1])])
     if not np.all(np.isfinite(sampled)):
         raise FloatingPointError(f"run {spec.key}: non-finite angular velocity")
-    return WakeRun(spec, grid, sampled, wake_cases.channels_of(spec.body_case))
+    return WakeRun(spec, grid, sampled, wake_cases.channels_of(spec.body_case), int(model.sim.flow.kutta_vertex))
 
 
 def _cache_path(cache_dir: Path, spec: RunSpec) -> Path:
@@ -228,7 +231,8 @@ def _failure_path(path: Path) -> Path:
 
 def _load_run(path: Path, spec: RunSpec) -> WakeRun:
     with np.load(path) as f:
-        return WakeRun(spec, f["t"], f["rates"], tuple(str(c) for c in f["channels"]))
+        kv = int(f["kutta_vertex"]) if "kutta_vertex" in f.files else -1
+        return WakeRun(spec, f["t"], f["rates"], tuple(str(c) for c in f["channels"]), kv)
 
 
 def _simulate_and_cache(job):
@@ -244,7 +248,7 @@ def _simulate_and_cache(job):
         _failure_path(path).write_text(json.dumps({"run": spec.key, "seed": spec.seed, "error": reason}))
         return spec, reason
     tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
-    np.savez(tmp, t=run.t, rates=run.rates, channels=np.array(run.channels))
+    np.savez(tmp, t=run.t, rates=run.rates, channels=np.array(run.channels), kutta_vertex=run.kutta_vertex)
     os.replace(tmp, path)  # atomic: a killed generation never leaves a half-written run
     return spec, None
 

@@ -156,7 +156,7 @@ def _build_obstacle(v, seed):
         merge_distance=v["merge_distance"] * chord,
         viscosity=v["viscosity"],
     )
-    sim = Simulation(bodies, mechanisms, flow)
+    sim = Simulation(bodies, mechanisms, flow, coupling=v["coupling"])
     sensors = lateral_line_on(sim, 0, v["n_sensors"], v["pressure_noise"], seed)
     truth = Truth(("b", "d", "U_inf", "k", "c"), (v["b"], v["d"], v["U_inf"], v["k"], v["c"]))
     return PanelModel(sim, v["dt"], body=0, torque_body=None, lateral_line=sensors, truth=truth)
@@ -187,6 +187,13 @@ register(
             ParamSpec("n_sensors", 10, "lateral-line pressure sensors, evenly spaced in arc length", 1, 200),
             ParamSpec("pressure_noise", 0.0, "lateral-line noise std [Pa]", 0.0, 1e4),
             ParamSpec("dt", 0.0125, "time step [s] (40 Hz sampling every 2 steps)", 1e-4, 0.1),
+            ParamSpec(
+                "coupling",
+                "lagged",
+                "added mass between the bodies of a mechanism: implicit, or lagged one step (as the shipped "
+                "datasets and models were made)",
+                choices=("implicit", "lagged"),
+            ),
         ),
         build=_build_obstacle,
         rates=_rates(40.0, lateral_line=True),
@@ -285,7 +292,7 @@ def _build_wake_tunnel(v, seed):
         max_vortices=v["max_vortices"],
         merge_distance=v["merge_distance"] * UPSTREAM_CHORD,
     )
-    sim = Simulation(bodies, mechanisms, flow)
+    sim = Simulation(bodies, mechanisms, flow, coupling=v["coupling"])
     lever = float(np.hypot(*up.vertices[0]))  # L of eq. 4.3: pivot (centroid) to trailing edge (vertex 0)
     theta_m = math.radians(v["A_deg"])
     st = pitching.strouhal(v["T"], v["u_inf"], lever, theta_m)
@@ -331,6 +338,13 @@ register(
             ParamSpec("max_vortices", 120, "wake blobs kept per shedding body", 2, 5000),
             ParamSpec("merge_distance", 2.0, "no merging closer than this to a body [upstream chords]", 0.0, 100.0),
             ParamSpec("dt", 1.0 / 60.0, "time step [s] (30 Hz sampling every 2 steps)", 1e-4, 0.1),
+            ParamSpec(
+                "coupling",
+                "lagged",
+                "added mass between the bodies of a mechanism: implicit, or lagged one step (as the shipped "
+                "datasets and models were made)",
+                choices=("implicit", "lagged"),
+            ),
         ),
         build=_build_wake_tunnel,
         rates=_rates(30.0),

@@ -16,10 +16,16 @@ and for a mechanism with generalised coordinates q and V_b = J_b(q) dq/dt,
 
 with a_b = dJ_b/dt q' and Q the spring/damper torques of eq. 5.3, I_p theta'' + c theta' + k theta = f_m.
 
-Time integration: over a step the body equations are integrated with classical RK4 while F_rest is held
-at its value from the flow solved at the start of the step.  The fluid-body coupling is therefore first
-order in dt (explicit in the circulatory and wake forces, implicit in the added mass); the rigid-body and
-added-mass part (2) is fourth order, which conserves the kinetic energy of a body coasting without shedding.
+The bodies of one mechanism can also carry a configuration-dependent added-mass coupling X (3n, 3n),
+the added mass between them and the change of their own added mass by the bodies nearby (``extra_mass``,
+from :func:`kirchhoff.group_added_mass`); it is added to the left-hand side, sum_bj J_b^T X_bj (J_j q'' +
+a_j), so that no part of the added mass of a mechanism is lagged.
+
+Time integration: over a step the body equations are integrated with classical RK4 while F_rest (and X)
+are held at their values from the flow solved at the start of the step.  The fluid-body coupling is
+therefore first order in dt (explicit in the circulatory and wake forces, implicit in the added mass); the
+rigid-body and added-mass part (2) is fourth order, which conserves the kinetic energy of a body coasting
+without shedding.
 """
 
 from __future__ import annotations
@@ -51,15 +57,21 @@ class BodyInertia:
         self.mass_inv = np.linalg.inv(self.mass)
 
 
-def rhs_body(inertia: BodyInertia, vel: np.ndarray, f_rest: np.ndarray, torque: float) -> np.ndarray:
-    """Body-frame acceleration dV/dt of a free body from eq. (2)."""
+def rhs_body(inertia: BodyInertia, vel: np.ndarray, f_rest: np.ndarray, torque: float,
+             mass_inv: np.ndarray | None = None) -> np.ndarray:
+    """Body-frame acceleration dV/dt of a free body from eq. (2); ``mass_inv`` replaces the inverse of the
+    left-hand-side mass (M + X with a coupling X), the Kirchhoff C(V) keeps the isolated M."""
     M = inertia.mass
     p = M @ vel
     u, v, w = vel
     d = inertia.damping
     f = np.array([f_rest[0] + w * p[1] - d[0] * u, f_rest[1] - w * p[0] - d[1] * v,
                   f_rest[2] - (u * p[1] - v * p[0]) - d[2] * w + torque])
-    return inertia.mass_inv @ f
+    return (inertia.mass_inv if mass_inv is None else mass_inv) @ f
+
+
+def _lhs_inverse(inertia: BodyInertia, extra_mass) -> np.ndarray | None:
+    return None if extra_mass is None else np.linalg.inv(inertia.mass + extra_mass)
 
 
 class Mechanism:
@@ -83,18 +95,19 @@ class FreeBody(Mechanism):
     def kinematics(self, t):
         return [(self.pose.copy(), self.velocity.copy())]
 
-    def accelerations(self, inertias, f_rest, torques, t):
-        a = rhs_body(inertias[0], self.velocity, f_rest[0], torques[0])
+    def accelerations(self, inertias, f_rest, torques, t, extra_mass=None):
+        a = rhs_body(inertias[0], self.velocity, f_rest[0], torques[0], _lhs_inverse(inertias[0], extra_mass))
         self.acceleration = a
         return [a]
 
-    def integrate(self, t, dt, inertias, f_rest, torque_fn):
+    def integrate(self, t, dt, inertias, f_rest, torque_fn, extra_mass=None):
         inert, fr = inertias[0], f_rest[0]
+        minv = _lhs_inverse(inert, extra_mass)
 
         def f(tt, pose, vel):
             c, s = np.cos(pose[2]), np.sin(pose[2])
             dpose = np.array([c * vel[0] - s * vel[1], s * vel[0] + c * vel[1], vel[2]])
-            return dpose, rhs_body(inert, vel, fr, torque_fn(tt)[0])
+            return dpose, rhs_body(inert, vel, fr, torque_fn(tt)[0], minv)
 
         p0, v0 = self.pose, self.velocity
         k1p, k1v = f(t, p0, v0)
@@ -169,7 +182,7 @@ class PinnedChain(Mechanism):
         poses, vels, _, _ = self._geometry(self.q, self.qd)
         return list(zip(poses, vels))
 
-    def _qdd(self, q, qd, inertias, f_rest, torques):
+    def _qdd(self, q, qd, inertias, f_rest, torques, extra_mass=None):
         poses, vels, jacs, bias = self._geometry(q, qd)
         M = np.zeros((self.n, self.n))
         f = np.zeros(self.n)
@@ -182,6 +195,10 @@ class PinnedChain(Mechanism):
             fb = fb + np.array([0.0, 0.0, torques[b]])
             M += J.T @ Mb @ J
             f += J.T @ fb
+        if extra_mass is not None:
+            Jall = np.vstack(jacs)
+            M += Jall.T @ extra_mass @ Jall
+            f -= Jall.T @ (extra_mass @ np.concatenate(bias))
         rel = q.copy()
         rel[1:] = q[1:] - q[:-1]
         relr = qd.copy()
@@ -193,14 +210,14 @@ class PinnedChain(Mechanism):
         qdd = np.linalg.solve(M, f)
         return qdd, poses, vels, jacs, bias
 
-    def accelerations(self, inertias, f_rest, torques, t):
-        qdd, _, _, jacs, bias = self._qdd(self.q, self.qd, inertias, f_rest, torques)
+    def accelerations(self, inertias, f_rest, torques, t, extra_mass=None):
+        qdd, _, _, jacs, bias = self._qdd(self.q, self.qd, inertias, f_rest, torques, extra_mass)
         self.qdd = qdd
         return [jacs[b] @ qdd + bias[b] for b in range(self.n)]
 
-    def integrate(self, t, dt, inertias, f_rest, torque_fn):
+    def integrate(self, t, dt, inertias, f_rest, torque_fn, extra_mass=None):
         def f(tt, q, qd):
-            return qd, self._qdd(q, qd, inertias, f_rest, torque_fn(tt))[0]
+            return qd, self._qdd(q, qd, inertias, f_rest, torque_fn(tt), extra_mass)[0]
 
         q0, v0 = self.q, self.qd
         k1q, k1v = f(t, q0, v0)
@@ -226,10 +243,10 @@ class Prescribed(Mechanism):
         pose, vel, _ = self.motion(t)
         return [(finite("prescribed pose", pose).reshape(3), finite("prescribed velocity", vel).reshape(3))]
 
-    def accelerations(self, inertias, f_rest, torques, t):
+    def accelerations(self, inertias, f_rest, torques, t, extra_mass=None):
         return [finite("prescribed acceleration", self.motion(t)[2]).reshape(3)]
 
-    def integrate(self, t, dt, inertias, f_rest, torque_fn):
+    def integrate(self, t, dt, inertias, f_rest, torque_fn, extra_mass=None):
         self.t = t + dt
 
 

@@ -13,7 +13,12 @@ unsteady Bernoulli equation written at body-fixed points,
 
 with phi the path integral of the tangential disturbance velocity along the surface and its time
 derivative a backward difference over the step; it is quadratic in Gamma_s and solved by Newton's
-method started from the equal-speed (steady) Kutta condition.  At the start of the next step the shed
+method started from the equal-speed (steady) Kutta condition.  When an edge's quadratic has no real root
+(its discriminant turns negative, e.g. when the flow leaving a light tail's edge nearly stops), no
+circulation equalises the pressures; that edge then sheds the circulation of the least pressure jump, the
+vertex of its parabola, which is where the two roots met as the discriminant went through zero
+(:func:`kutta_root`; counted in ``PanelFlow.kutta_vertex``).  Newton's method would otherwise wander off
+to huge circulations and blow the simulation up.  At the start of the next step the shed
 panel becomes a regularised (Krasny) vortex blob at its centre.  Blobs move with the local velocity
 (forward Euler; near a body in its frame, with sub-steps on approach); the oldest far-wake blobs are
 merged in pairs (same sign preferred) at their circulation-weighted centre, which conserves total
@@ -23,6 +28,7 @@ circulation and, for pairs of one sign, the first moment, so the number of blobs
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -139,6 +145,22 @@ class FlowBody:
         self.circulation = float(finite("circulation", circulation)) if self.lifting else 0.0
 
 
+def kutta_root(q2: float, q1: float, q0: float, guess: float) -> float:
+    """The shed circulation of one edge from its Kutta condition q2 x^2 + q1 x + q0 = 0 (pressure
+    difference across the edge / rho, m^2/s^2, as a function of the shed circulation x in m^2/s): the
+    real root nearest ``guess`` (the equal-speed value, which picks the small-circulation root), or, with
+    no real root, the vertex -q1 / (2 q2), the circulation of the least pressure jump."""
+    disc = q1 * q1 - 4.0 * q2 * q0
+    if abs(q2) <= 1e-300:
+        return -q0 / q1
+    if disc < 0.0:
+        return -q1 / (2.0 * q2)
+    # the cancellation-free pair of roots
+    s = -0.5 * (q1 + math.copysign(math.sqrt(disc), q1))
+    roots = [s / q2] + ([q0 / s] if s != 0.0 else [])
+    return min(roots, key=lambda r: abs(r - guess))
+
+
 def inside_polygon(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     """Boolean (P,): points strictly inside the closed polygon (crossing-number test)."""
     x, y = points[:, 0, None], points[:, 1, None]
@@ -198,9 +220,15 @@ class PanelFlow:
         self._shed: list[dict] = []
         self._last_shed = None
         self.reflected = 0
+        self.kutta_vertex = 0  # edge solves that had no real root and took the least pressure jump
         self.prev_kin: list[Kinematics] | None = None
         self.prev_surfaces: list[Surface] | None = None
         self._offsets = np.cumsum([0] + [b.outline.n_panels for b in bodies])
+        # Groups of bodies whose accelerations the dynamics solves together (one mechanism each); for each
+        # body in a group ``solve`` also gives the unit potentials of every body of its group, see
+        # :meth:`unit_potentials`.  Empty: only the isolated-body Kirchhoff potentials are used.
+        self.implicit_groups: list[list[int]] = []
+        self.unit_phi: dict[int, list[tuple[int, np.ndarray]]] = {}
 
     # ------------------------------------------------------------------ assembly
     def _assemble(self, kin: list[Kinematics]):
@@ -322,7 +350,37 @@ class PanelFlow:
         self.kin = kin
         self.surfaces = surfaces
         self._panels = (start, end, t, length)
+        self.unit_phi = self.unit_potentials(kin, lu, st, mid, n, length) if self.implicit_groups else {}
         return surfaces
+
+    def unit_potentials(self, kin, lu, st, mid, n, length) -> dict[int, list[tuple[int, np.ndarray]]]:
+        """Unit potentials of the bodies of each implicit group in the present configuration.
+
+        For body j moving with unit body-frame velocity component k (the others at rest, no circulation
+        change) the Neumann problem of all bodies is solved; its surface potential on body b (path integral
+        from b's panel 0, as for the flow's own potential) is column k of Phi_bj (N_b, 3) in m^2/s per
+        (m/s or rad/s).  The flow's potential on b is then sum_j Phi_bj V_j plus a part with no velocity
+        of the group in it, and -rho closed-integral(Phi_bj n_b ds) is the configuration-dependent added
+        mass coupling body j's acceleration to body b's load (the isolated Kirchhoff matrix when the
+        others are far).  Returns {b: [(j, Phi_bj), ...]} for every b of a group.
+        """
+        off = self._offsets
+        members = [j for g in self.implicit_groups for j in g]
+        rhs = np.zeros((len(length), 3 * len(members)))
+        for c, j in enumerate(members):
+            sl = slice(off[j], off[j + 1])
+            for k in range(3):
+                e = np.zeros(3)
+                e[k] = 1.0
+                rhs[sl, 3 * c + k] = (_body_velocity_at(mid[sl], kin[j].pose, e) * n[sl]).sum(axis=1)
+        ut = st @ sla.lu_solve(lu, rhs)
+        col = {j: slice(3 * c, 3 * c + 3) for c, j in enumerate(members)}
+        out = {}
+        for g in self.implicit_groups:
+            for b in g:
+                sl = slice(off[b], off[b + 1])
+                out[b] = [(j, path_potential(ut[sl, col[j]], length[sl])) for j in g]
+        return out
 
     def _kutta_newton(self, unknowns, phis, wt_all, vb, i_before, i_after, dt):
         """Newton iterations on the unsteady pressure Kutta condition: equal pressure on the two panels
@@ -359,6 +417,10 @@ class PanelFlow:
             a0, a1, b0, b1 = float(Ab[0, 0]), float(Ab[0, 1]), float(Aa[0, 0]), float(Aa[0, 1])
             d0, d1 = float(dph[0, 0]), float(dph[0, 1])
             xs, o, c = float(x[0]), float(old[0]), float(cv[0])
+            q = (-0.5 * (a1 * a1 - b1 * b1), -d1 / dt - (a0 * a1 - b0 * b1), -(d0 - o) / dt - 0.5 * (a0 * a0 - b0 * b0) + c)
+            if q[1] * q[1] - 4.0 * q[0] * q[2] < 0.0:
+                self.kutta_vertex += 1
+                return np.array([kutta_root(*q, xs)])
             for _ in range(P.kutta_iterations):
                 wb_, wa_ = a0 + a1 * xs, b0 + b1 * xs
                 res = -(d0 + d1 * xs - o) / dt - 0.5 * (wb_ * wb_ - wa_ * wa_) + c
@@ -370,6 +432,8 @@ class PanelFlow:
             if not np.isfinite(xs):
                 raise SimulationDiverged(f"Kutta iteration did not converge at t={self.time:.6g} s")
             return np.array([xs])
+        x0 = x.copy()
+        converged = False
         for _ in range(P.kutta_iterations):
             coef = np.concatenate([[1.0], x])
             wb_, wa_ = Ab @ coef, Aa @ coef
@@ -378,9 +442,38 @@ class PanelFlow:
             dx = np.linalg.solve(jac, -res)
             x = x + dx
             if np.all(np.abs(dx) <= P.kutta_tol * (1.0 + np.abs(x))):
+                converged = True
                 break
+        if not converged:
+            x = self._kutta_edgewise(x0, Ab, Aa, dph, old, cv, dt)
         if not np.all(np.isfinite(x)):
             raise SimulationDiverged(f"Kutta iteration did not converge at t={self.time:.6g} s")
+        return x
+
+    def _kutta_edgewise(self, x, Ab, Aa, dph, old, cv, dt):
+        """Kutta conditions of several edges solved one edge at a time (Gauss-Seidel), each from its own
+        quadratic with the other edges' circulations held (:func:`kutta_root`); used when Newton's method
+        on all of them together does not converge, which happens when one has no real root."""
+        P = self.params
+        x = x.copy()
+        for _ in range(P.kutta_iterations):
+            change = 0.0
+            vertex = 0
+            for c in range(len(x)):
+                k = 1 + c
+                base = np.concatenate([[1.0], x])
+                base[k] = 0.0
+                a0, a1, b0, b1 = Ab[c] @ base, Ab[c, k], Aa[c] @ base, Aa[c, k]
+                d0, d1 = dph[c] @ base, dph[c, k]
+                q2, q1 = -0.5 * (a1 * a1 - b1 * b1), -d1 / dt - (a0 * a1 - b0 * b1)
+                q0 = -(d0 - old[c]) / dt - 0.5 * (a0 * a0 - b0 * b0) + cv[c]
+                vertex += int(q1 * q1 - 4.0 * q2 * q0 < 0.0)
+                xn = kutta_root(q2, q1, q0, x[c])
+                change = max(change, abs(xn - x[c]) / (1.0 + abs(xn)))
+                x[c] = xn
+            if change <= P.kutta_tol:
+                break
+        self.kutta_vertex += vertex
         return x
 
     def _new_shed_panel(self, b: int, v: int, kin: Kinematics, dt: float) -> dict:

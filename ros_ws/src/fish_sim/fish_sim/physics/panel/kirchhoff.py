@@ -110,3 +110,21 @@ def kirchhoff_coriolis(mass: np.ndarray, vel: np.ndarray) -> np.ndarray:
     p = mass @ vel
     u, v, w = vel
     return np.array([-w * p[1], w * p[0], u * p[1] - v * p[0]])
+
+
+def group_added_mass(unit_phi: list[list[np.ndarray]], ngen: list[np.ndarray], length: list[np.ndarray]) -> np.ndarray:
+    """Added-mass matrix (3n, 3n) of n bodies moving together, for fluid density 1.
+
+    Block (b, j) is M_a,bj = -closed-integral over body b of Phi_bj n_b ds: the load on body b (its frame)
+    per unit body-frame acceleration of body j, from ``unit_phi[b][j]`` (N_b, 3) of
+    :meth:`PanelFlow.unit_potentials`, body b's generalized normals ``ngen[b]`` and panel lengths.  The
+    diagonal blocks are the isolated bodies' path-integral matrices when the bodies are far apart, the
+    off-diagonal ones the interaction; the exact matrix is symmetric, and the result is symmetrised.
+    """
+    n = len(unit_phi)
+    out = np.zeros((3 * n, 3 * n))
+    for b in range(n):
+        w = ngen[b] * length[b][:, None]
+        for j in range(n):
+            out[3 * b:3 * b + 3, 3 * j:3 * j + 3] = -(w.T @ unit_phi[b][j])
+    return 0.5 * (out + out.T)

@@ -5,7 +5,10 @@ At body-fixed surface points (eq. 1 of :mod:`flow`)
     p - p_inf = rho [ -d(phi)/dt|_body - |w|^2/2 + |v_b|^2/2 - v_b . U_inf + |U_inf|^2/2 ] + c(t),
 
 with phi the surface path potential.  Its time derivative is split into the Kirchhoff part
-sum_j dV_j/dt phi_j (exact, from the body acceleration) and a backward difference of the rest.
+sum_k dV_k/dt phi_k (exact, from the body acceleration) and a backward difference of the rest.  For a
+body of an implicit group (:attr:`PanelFlow.implicit_groups`) the Kirchhoff part is that of the whole
+group in the present configuration, sum_j Phi_bj dV_j/dt, so that the added mass between the bodies of
+one mechanism is on the left-hand side of the dynamics instead of lagged one step in the rest.
 Forces and moments are -closed-integral(p n ds) and -closed-integral(p (r x n) ds) about the body
 origin (N/m, N m/m), in the body frame.  The uniform c(t) (the unknown potential of the path's starting
 point) does not change forces; for absolute pressures it is fixed by matching the field pressure just
@@ -33,6 +36,8 @@ class BodyLoads:
     f_rest: np.ndarray  # (3,) body frame: Fx, Fy (N/m), Mz (N m/m) without added-mass and Kirchhoff-quadratic parts
     p_rest: np.ndarray  # (N,) Pa, the matching pressure
     p_kquad: np.ndarray  # (N,) Pa, Kirchhoff self-quadratic pressure
+    # (j, Phi_bj (N, 3)) of body b's implicit group, or None: the isolated Kirchhoff potentials of b alone
+    unit_phi: list | None = None
 
 
 def body_loads(flow: PanelFlow, b: int, dt: float | None) -> BodyLoads:
@@ -43,10 +48,13 @@ def body_loads(flow: PanelFlow, b: int, dt: float | None) -> BodyLoads:
     s: Surface = flow.surfaces[b]
     kin: Kinematics = flow.kin[b]
     V = kin.velocity
-    phir = s.phi - ops.kirchhoff_phi @ V
+    unit = flow.unit_phi.get(b)
+    # the same potentials (present configuration) at both time levels, so their change in time stays in
+    # the rest: d(Phi V)/dt = Phi dV/dt + (dPhi/dt) V
+    pairs = [(ops.kirchhoff_phi, b)] if unit is None else [(phi_j, j) for j, phi_j in unit]
+    phir = s.phi - sum(phi_j @ flow.kin[j].velocity for phi_j, j in pairs)
     if flow.prev_surfaces is not None and dt:
-        Vo = flow.prev_kin[b].velocity
-        phir_old = flow.prev_surfaces[b].phi - ops.kirchhoff_phi @ Vo
+        phir_old = flow.prev_surfaces[b].phi - sum(phi_j @ flow.prev_kin[j].velocity for phi_j, j in pairs)
         dphir = (phir - phir_old) / dt
     else:
         dphir = np.zeros_like(phir)
@@ -55,15 +63,20 @@ def body_loads(flow: PanelFlow, b: int, dt: float | None) -> BodyLoads:
     pk = np.einsum("a,iab,b->i", V, ops.quad_pressure, V)
     pr = -dphir - 0.5 * s.w_t**2 + 0.5 * (vb * vb).sum(axis=1) - vb @ U - pk
     f = -(ops.ngen * (pr * body.outline.length)[:, None]).sum(axis=0)
-    return BodyLoads(rho * f, rho * pr, rho * pk)
+    return BodyLoads(rho * f, rho * pr, rho * pk, unit)
 
 
-def surface_pressure(flow: PanelFlow, b: int, loads: BodyLoads, accel: np.ndarray, offset: float = 0.0) -> np.ndarray:
-    """Full surface pressure (N,) in Pa relative to p_inf, for body-frame acceleration ``accel``."""
+def surface_pressure(flow: PanelFlow, b: int, loads: BodyLoads, accels, offset: float = 0.0) -> np.ndarray:
+    """Full surface pressure (N,) in Pa relative to p_inf on body ``b``, for the body-frame accelerations
+    ``accels`` (one (3,) array per body)."""
     ops = flow.bodies[b].ops
     rho = flow.params.density
     U = flow.U
-    return loads.p_rest + loads.p_kquad - rho * (ops.kirchhoff_phi @ accel) + 0.5 * rho * (U @ U) + offset
+    if loads.unit_phi is None:
+        kirchhoff = ops.kirchhoff_phi @ accels[b]
+    else:
+        kirchhoff = sum(phi_j @ accels[j] for j, phi_j in loads.unit_phi)
+    return loads.p_rest + loads.p_kquad - rho * kirchhoff + 0.5 * rho * (U @ U) + offset
 
 
 def pressure_loads(flow: PanelFlow, b: int, p: np.ndarray) -> np.ndarray:

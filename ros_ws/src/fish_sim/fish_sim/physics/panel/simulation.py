@@ -1,12 +1,22 @@
 """The coupled simulation: bodies, their mechanisms and the panel-method flow, advanced step by step.
 
 One step from t to t + dt (first order in dt overall, see :mod:`dynamics`):
-  1. integrate every mechanism over dt (RK4) with the pressure force F_rest from the flow at t;
+  1. integrate every mechanism over dt (RK4) with the pressure force F_rest and the added-mass coupling
+     of its bodies from the flow at t;
   2. turn the shed panels into blobs and move the wake with the flow at t (forward Euler);
   3. stop with :class:`SimulationDiverged` if a blob is inside a body;
   4. solve the flow at t + dt (Neumann, unsteady pressure Kutta condition, new shed panels);
-  5. compute the surface pressures, F_rest and the body accelerations at t + dt; stop if anything is
-     not finite.
+  5. compute the surface pressures, F_rest, the added-mass coupling and the body accelerations at t + dt;
+     stop if anything is not finite.
+
+Coupling (``coupling``): with ``"implicit"`` (the default) all the added mass of the bodies of one
+mechanism — between them, and the change of each one's own by every body nearby — is on the left-hand side
+of its equations in the present configuration (:meth:`PanelFlow.unit_potentials`,
+:func:`kirchhoff.group_added_mass`), and only the isolated-body part is used otherwise.  ``"lagged"``
+keeps just the isolated Kirchhoff matrix there and leaves the rest of the added mass in F_rest, one step
+behind: that partitioned coupling is unstable for light hinged bodies close together (the tail's rate
+alternates in sign from step to step and grows; see the package README), and stays for runs recorded
+with it.  Bodies of different mechanisms are coupled through F_rest (lagged) in both.
 """
 
 from __future__ import annotations
@@ -16,10 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .dynamics import BodyInertia, Mechanism
+from .dynamics import BodyInertia, Mechanism, Prescribed
 from .errors import SimulationDiverged, finite, nonnegative, positive
 from .flow import FlowBody, FlowParams, Kinematics, PanelFlow
 from .geometry import Outline, body_to_world
+from .kirchhoff import group_added_mass
 from .pressure import BodyLoads, body_loads, field, pressure_loads, pressure_offset, surface_pressure
 
 
@@ -57,7 +68,13 @@ class Simulation:
     :class:`~dynamics.Prescribed`); every body belongs to exactly one.
     """
 
-    def __init__(self, bodies: Sequence[RigidBody], mechanisms: Sequence[Mechanism], flow: FlowParams | None = None):
+    COUPLINGS = ("implicit", "lagged")
+
+    def __init__(self, bodies: Sequence[RigidBody], mechanisms: Sequence[Mechanism], flow: FlowParams | None = None,
+                 coupling: str = "implicit"):
+        if coupling not in self.COUPLINGS:
+            raise ValueError(f"coupling must be one of {self.COUPLINGS}, got {coupling!r}")
+        self.coupling = coupling
         self.bodies = list(bodies)
         self.mechanisms = list(mechanisms)
         owned = sorted(b for m in self.mechanisms for b in m.bodies)
@@ -74,6 +91,10 @@ class Simulation:
         self.steps = 0
         self.last_dt: float | None = None
         self._torque = np.zeros(len(self.bodies))
+        # With one body the flow's unit potentials are its isolated Kirchhoff potentials: nothing to add.
+        if coupling == "implicit" and len(self.bodies) > 1:
+            self.flow.implicit_groups = [list(m.bodies) for m in self.mechanisms if not isinstance(m, Prescribed)]
+        self._extra_mass: list[np.ndarray | None] = [None] * len(self.mechanisms)
         self.flow.solve(self._kinematics(0.0), None, shed=False)
         self._after_solve(None)
 
@@ -119,10 +140,10 @@ class Simulation:
             def tfn(t, _v=tq):
                 return _v
         t = self.time
-        for m in self.mechanisms:
+        for m, extra in zip(self.mechanisms, self._extra_mass):
             idx = m.bodies
             m.integrate(t, dt, [self.inertia[b] for b in idx], [self.loads[b].f_rest for b in idx],
-                        lambda tt, _i=idx: tfn(tt)[_i])
+                        lambda tt, _i=idx: tfn(tt)[_i], extra)
         self._torque = tfn(t + dt)
         try:
             kin = self._kinematics(t + dt)
@@ -140,17 +161,34 @@ class Simulation:
 
     def _after_solve(self, dt):
         self.loads: list[BodyLoads] = [body_loads(self.flow, b, dt) for b in range(len(self.bodies))]
+        self._extra_mass = [self.coupling_mass(m) for m in self.mechanisms]
         acc: list = [None] * len(self.bodies)
-        for m in self.mechanisms:
+        for m, extra in zip(self.mechanisms, self._extra_mass):
             idx = m.bodies
             a = m.accelerations([self.inertia[b] for b in idx], [self.loads[b].f_rest for b in idx],
-                                self._torque[idx], self.time)
+                                self._torque[idx], self.time, extra)
             for b, ab in zip(idx, a):
                 acc[b] = np.asarray(ab, float)
         self.accelerations = acc
         for b in range(len(self.bodies)):
             if not (np.all(np.isfinite(self.loads[b].f_rest)) and np.all(np.isfinite(acc[b]))):
                 raise SimulationDiverged(f"non-finite force or acceleration on body {b} at t={self.time:.6g} s")
+
+    def coupling_mass(self, mechanism: Mechanism) -> np.ndarray | None:
+        """Added mass X (3n, 3n) that the dynamics adds for the n bodies of ``mechanism`` beyond their isolated
+        matrices, in kg/m, kg and kg m per metre of span: the group matrix of the present configuration
+        minus the isolated path-integral blocks (None when the coupling is lagged or the mechanism is
+        not an implicit group)."""
+        idx = list(mechanism.bodies)
+        if idx not in self.flow.implicit_groups:
+            return None
+        rows = [dict(self.flow.unit_phi[b]) for b in idx]
+        ops = [self.flow.bodies[b].ops for b in idx]
+        M = group_added_mass([[r[j] for j in idx] for r in rows], [o.ngen for o in ops],
+                             [self.bodies[b].outline.length for b in idx])
+        for c, o in enumerate(ops):
+            M[3 * c:3 * c + 3, 3 * c:3 * c + 3] -= o.added_mass_path
+        return self.flow.params.density * M
 
     # ------------------------------------------------------------------ outputs
     def states(self) -> list[BodyState]:
@@ -176,7 +214,7 @@ class Simulation:
         ``absolute=False`` skips fixing the uniform c(t) of the surface path potential (cheaper; forces
         and pressure differences are unchanged).
         """
-        p = surface_pressure(self.flow, b, self.loads[b], self.accelerations[b])
+        p = surface_pressure(self.flow, b, self.loads[b], self.accelerations)
         if absolute:
             p = p + pressure_offset(self.flow, b, p, self.last_dt)
         return p

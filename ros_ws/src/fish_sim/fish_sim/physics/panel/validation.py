@@ -18,6 +18,7 @@ from scipy.special import hankel2
 from .dynamics import FreeBody, Prescribed, fixed, heave
 from .flow import FlowBody, FlowParams, Kinematics, PanelFlow
 from .geometry import circle, ellipse, joukowski, naca4
+from .kirchhoff import group_added_mass
 from .simulation import RigidBody, Simulation
 
 
@@ -160,3 +161,78 @@ def coast_energy_drift(n_panels: int = 80, dt: float = 0.02, body_lengths: float
         prev = p.copy()
         drift = max(drift, abs(energy() / e0 - 1.0))
     return drift, sim.flow.kin[0].velocity.copy()
+
+
+def two_circle_added_mass(n_panels: int = 256, distance: float = 10.0, radius: float = 1.0) -> np.ndarray:
+    """Added mass (6, 6) of two circles ``distance`` apart on the x axis, solved together, unsymmetrised
+    (fluid density 1): block (b, j) is the load on circle b per unit acceleration of circle j."""
+    outlines = [circle(radius, n_panels), circle(radius, n_panels)]
+    sim = Simulation([RigidBody(o) for o in outlines], [FreeBody(0), FreeBody(1, pose=(distance, 0.0, 0.0))])
+    sim.flow.implicit_groups = [[0, 1]]
+    sim.flow.solve(sim._kinematics(0.0), None, shed=False)
+    out = np.zeros((6, 6))
+    for b in range(2):
+        w = sim.flow.bodies[b].ops.ngen * outlines[b].length[:, None]
+        for j, phi in sim.flow.unit_phi[b]:
+            out[3 * b:3 * b + 3, 3 * j:3 * j + 3] = -(w.T @ phi)
+    return out
+
+
+def two_circle_interaction_error(n_panels: int = 256, distance: float = 10.0, radius: float = 1.0) -> float:
+    """Relative error of the interaction added mass of two circles against the dipole result.
+
+    Circle 0 accelerating along the line of centres drags circle 1 along: its dipole flow a^2 U / l^2 at
+    circle 1, times 2 rho pi a^2 (added mass plus Froude-Krylov force), gives M_10,xx = -2 pi rho a^4 / l^2,
+    and +2 pi rho a^4 / l^2 across the line; the next terms are O((a / l)^4) relative (1e-4 at l = 10 a).
+    """
+    m = two_circle_added_mass(n_panels, distance, radius)
+    classical = 2.0 * np.pi * radius**4 / distance**2
+    return float(max(abs(-m[3, 0] / classical - 1.0), abs(m[4, 1] / classical - 1.0)))
+
+
+def hinged_pair(coupling: str, density: float = 1.0, n_panels: int = 48, gap: float = 0.01):
+    """An elliptic head pinned at its nose and a NACA 0045 tail hinged ``gap`` behind it, springs on both
+    joints, in still fluid of density 1 without shedding or friction; the tail starts swinging at 1 rad/s."""
+    from .dynamics import PinnedChain
+    from .geometry import leading_edge
+
+    head, tail = ellipse(0.5, 0.15, n_panels), naca4("0045", 0.4, n_panels)
+    r_nose = 1.1019 * 0.45**2 * 0.4  # the tail turns about its nose circle's centre
+    hinge_head, hinge_tail = np.array([-0.5 - gap - r_nose, 0.0]), leading_edge(tail) - np.array([r_nose, 0.0])
+    chain = PinnedChain([0, 1], [((0.0, 0.0), (0.5, 0.0)), (hinge_head, hinge_tail)], [0.0, 0.0],
+                        stiffness=[1.0, 0.5], rates=[0.0, 1.0])
+    bodies = [RigidBody(head, density=density, shedding=False), RigidBody(tail, density=density, shedding=False)]
+    return Simulation(bodies, [chain], FlowParams(density=1.0), coupling=coupling), chain
+
+
+def hinged_pair_energy(sim: Simulation, chain) -> float:
+    """Kinetic energy of bodies and fluid, 1/2 V^T (M_b + M_a(q)) V with the added mass of the present
+    configuration (the left-hand side of the implicit dynamics), plus the springs' energy (J per m)."""
+    flow = sim.flow
+    idx = list(chain.bodies)
+    _, _, mid, _, n, length, lu, st, _, _ = flow._assemble(flow.kin)
+    groups = flow.implicit_groups
+    flow.implicit_groups = [idx]
+    unit = flow.unit_potentials(flow.kin, lu, st, mid, n, length)
+    flow.implicit_groups = groups
+    ops = [flow.bodies[b].ops for b in idx]
+    rho = flow.params.density
+    M = rho * group_added_mass([[dict(unit[b])[j] for j in idx] for b in idx], [o.ngen for o in ops],
+                               [sim.bodies[b].outline.length for b in idx])
+    for c, b in enumerate(idx):
+        # body mass plus Green's-identity added mass, and the group matrix's own path-integral diagonal out
+        M[3 * c:3 * c + 3, 3 * c:3 * c + 3] += sim.inertia[b].mass - rho * ops[c].added_mass_path
+    V = np.concatenate([flow.kin[b].velocity for b in idx])
+    rel = chain.q[1] - chain.q[0] - chain.rest[1]
+    return float(0.5 * V @ M @ V + 0.5 * chain.k[0] * (chain.q[0] - chain.rest[0]) ** 2
+                 + 0.5 * chain.k[1] * rel**2)
+
+
+def hinged_pair_energy_drift(coupling: str = "implicit", density: float = 1.0, steps: int = 300,
+                             dt: float = 0.01) -> float:
+    """Relative change of the energy of :func:`hinged_pair` over ``steps`` steps (0 exactly)."""
+    e0 = hinged_pair_energy(*hinged_pair(coupling, density))
+    sim, chain = hinged_pair(coupling, density)
+    for _ in range(steps):
+        sim.step(dt)
+    return hinged_pair_energy(sim, chain) / e0 - 1.0
