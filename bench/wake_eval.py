@@ -172,6 +172,13 @@ def main(argv=None) -> int:
     ap.add_argument("--no-minirocket", action="store_true")
     ap.add_argument("--minirocket-train-per-run", type=int, default=75)
     ap.add_argument("--figures", type=lambda p: Path(p).resolve(), default=FIG_DIR)
+    ap.add_argument(
+        "--cases",
+        nargs="+",
+        default=list(wake_cases.CASE_NAMES),
+        choices=wake_cases.CASE_NAMES,
+        help="data cases to evaluate (default all; fewer need fewer simulated body cases)",
+    )
     args = ap.parse_args(argv)
     torch.set_num_threads(1)
     t_start = time.perf_counter()
@@ -191,7 +198,7 @@ def main(argv=None) -> int:
         have_sktime, why = False, "--no-minirocket"
 
     results, mini, timing, timing_case, case_data, described = {}, {}, None, None, {}, {}
-    for case in wake_cases.CASE_NAMES:
+    for case in args.cases:
         try:
             clf = WakeClassifier.load(case, args.models)
         except FileNotFoundError as err:
@@ -247,7 +254,10 @@ def main(argv=None) -> int:
         "inference_ms_per_window": timing,
         "inference_data_case": timing_case,
     }
-    missing = [c for c in wake_cases.CASE_NAMES if c not in accuracy_out]
+    missing = [c for c in args.cases if c not in accuracy_out]
+    skipped = [c for c in wake_cases.CASE_NAMES if c not in args.cases]
+    if skipped:
+        report["cases_not_evaluated"] = skipped
     if missing:
         report["cases_without_models"] = missing
     report["bounds_head_and_tail"] = None

@@ -104,6 +104,9 @@ def test_generate_caches_is_seeded_and_parallel_equals_serial(scenario, tmp_path
     monkeypatch.setattr(wake_dataset, "simulate_run", lambda *a: (_ for _ in ()).throw(AssertionError("simulated")))
     c = wake_dataset.generate(cfg, tmp_path / "a", processes=2, progress=False)
     np.testing.assert_array_equal(c.runs[3].rates, a.runs[3].rates)
+    # each run keeps its count of Kutta solves without a real root, read back from the cache too
+    assert [r.kutta_vertex for r in c.runs] == [r.kutta_vertex for r in a.runs] == [r.kutta_vertex for r in b.runs]
+    assert all(type(r.kutta_vertex) is int for r in c.runs)
     monkeypatch.undo()
     d = wake_dataset.generate(small_config(scenario, duration=50.0, seed=5), tmp_path / "a", progress=False)
     assert not np.array_equal(d.runs[0].rates, a.runs[0].rates)

@@ -166,8 +166,8 @@ class WakeRun:
     t: np.ndarray
     rates: np.ndarray
     channels: tuple[str, ...]
-    # steps whose Kutta condition at some edge had no real root (the least pressure jump was shed); -1: not
-    # recorded (runs cached before it was)
+    # Kutta solves of the run with no real root at some edge (the least pressure jump was shed); -1: not
+    # recorded (a model without a panel flow, or a run cached before it was)
     kutta_vertex: int = -1
 
 
@@ -218,7 +218,13 @@ def simulate_run(spec: RunSpec, config: DatasetConfig) -> WakeRun:
     sampled = np.column_stack([np.interp(grid, times, rates[:, c]) for c in range(rates.shape[1])])
     if not np.all(np.isfinite(sampled)):
         raise FloatingPointError(f"run {spec.key}: non-finite angular velocity")
-    return WakeRun(spec, grid, sampled, wake_cases.channels_of(spec.body_case), int(model.sim.flow.kutta_vertex))
+    return WakeRun(spec, grid, sampled, wake_cases.channels_of(spec.body_case), _kutta_vertex(model))
+
+
+def _kutta_vertex(model) -> int:
+    """The run's count of Kutta solves without a real root (panel models), else -1 (not recorded)."""
+    flow = getattr(getattr(model, "sim", None), "flow", None)
+    return int(getattr(flow, "kutta_vertex", -1))
 
 
 def _cache_path(cache_dir: Path, spec: RunSpec) -> Path:

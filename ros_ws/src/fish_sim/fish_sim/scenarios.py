@@ -190,8 +190,8 @@ register(
             ParamSpec(
                 "coupling",
                 "lagged",
-                "added mass between the bodies of a mechanism: implicit, or lagged one step (as the shipped "
-                "datasets and models were made)",
+                "added mass of the foil near the plate: implicit, or lagged one step (as the shipped dataset "
+                "and estimators were made)",
                 choices=("implicit", "lagged"),
             ),
         ),
@@ -340,9 +340,9 @@ register(
             ParamSpec("dt", 1.0 / 60.0, "time step [s] (30 Hz sampling every 2 steps)", 1e-4, 0.1),
             ParamSpec(
                 "coupling",
-                "lagged",
-                "added mass between the bodies of a mechanism: implicit, or lagged one step (as the shipped "
-                "datasets and models were made)",
+                "implicit",
+                "added mass between the bodies of a mechanism: implicit, or lagged one step (pumps energy "
+                "into the hinged head and tail)",
                 choices=("implicit", "lagged"),
             ),
         ),

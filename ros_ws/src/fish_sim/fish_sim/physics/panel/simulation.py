@@ -14,9 +14,9 @@ mechanism — between them, and the change of each one's own by every body nearb
 of its equations in the present configuration (:meth:`PanelFlow.unit_potentials`,
 :func:`kirchhoff.group_added_mass`), and only the isolated-body part is used otherwise.  ``"lagged"``
 keeps just the isolated Kirchhoff matrix there and leaves the rest of the added mass in F_rest, one step
-behind: that partitioned coupling is unstable for light hinged bodies close together (the tail's rate
-alternates in sign from step to step and grows; see the package README), and stays for runs recorded
-with it.  Bodies of different mechanisms are coupled through F_rest (lagged) in both.
+behind: that partitioned coupling pumps energy into hinged bodies close together (a head and tail in
+still fluid gain tens of percent of their energy in seconds; see the package README), and stays for the
+runs recorded with it.  Bodies of different mechanisms are coupled through F_rest (lagged) in both.
 """
 
 from __future__ import annotations
