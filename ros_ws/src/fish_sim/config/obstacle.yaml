@@ -12,3 +12,4 @@
       c: 2.0
       n_sensors: 10
       dt: 0.0125
+      coupling: lagged       # implicit | lagged: added mass of the foil near the plate (as the shipped data)

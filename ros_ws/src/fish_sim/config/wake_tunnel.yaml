@@ -14,3 +14,4 @@
       body_case: pinned      # pinned | fixed | head | tail
       hinge_gap: 0.004       # m between the head's rear and the tail's leading edge
       dt: 0.016666666666666666
+      coupling: implicit     # implicit | lagged: added mass between head and tail (lagged pumps energy)
