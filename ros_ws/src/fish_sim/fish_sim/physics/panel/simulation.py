@@ -174,15 +174,18 @@ class Simulation:
             if not (np.all(np.isfinite(self.loads[b].f_rest)) and np.all(np.isfinite(acc[b]))):
                 raise SimulationDiverged(f"non-finite force or acceleration on body {b} at t={self.time:.6g} s")
 
-    def coupling_mass(self, mechanism: Mechanism) -> np.ndarray | None:
+    def coupling_mass(self, mechanism: Mechanism, unit_phi: dict | None = None) -> np.ndarray | None:
         """Added mass X (3n, 3n) that the dynamics adds for the n bodies of ``mechanism`` beyond their isolated
         matrices, in kg/m, kg and kg m per metre of span: the group matrix of the present configuration
-        minus the isolated path-integral blocks (None when the coupling is lagged or the mechanism is
-        not an implicit group)."""
+        minus the isolated path-integral blocks.  ``unit_phi``: unit potentials of the mechanism's bodies
+        (:meth:`PanelFlow.unit_potentials`), by default the flow's; without them None when the coupling is
+        lagged or the mechanism is not an implicit group."""
         idx = list(mechanism.bodies)
-        if idx not in self.flow.implicit_groups:
-            return None
-        rows = [dict(self.flow.unit_phi[b]) for b in idx]
+        if unit_phi is None:
+            if idx not in self.flow.implicit_groups:
+                return None
+            unit_phi = self.flow.unit_phi
+        rows = [dict(unit_phi[b]) for b in idx]
         ops = [self.flow.bodies[b].ops for b in idx]
         M = group_added_mass([[r[j] for j in idx] for r in rows], [o.ngen for o in ops],
                              [self.bodies[b].outline.length for b in idx])

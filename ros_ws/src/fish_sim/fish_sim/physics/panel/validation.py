@@ -18,7 +18,6 @@ from scipy.special import hankel2
 from .dynamics import FreeBody, Prescribed, fixed, heave
 from .flow import FlowBody, FlowParams, Kinematics, PanelFlow
 from .geometry import circle, ellipse, joukowski, naca4
-from .kirchhoff import group_added_mass
 from .simulation import RigidBody, Simulation
 
 
@@ -215,13 +214,9 @@ def hinged_pair_energy(sim: Simulation, chain) -> float:
     flow.implicit_groups = [idx]
     unit = flow.unit_potentials(flow.kin, lu, st, mid, n, length)
     flow.implicit_groups = groups
-    ops = [flow.bodies[b].ops for b in idx]
-    rho = flow.params.density
-    M = rho * group_added_mass([[dict(unit[b])[j] for j in idx] for b in idx], [o.ngen for o in ops],
-                               [sim.bodies[b].outline.length for b in idx])
+    M = sim.coupling_mass(chain, unit)
     for c, b in enumerate(idx):
-        # body mass plus Green's-identity added mass, and the group matrix's own path-integral diagonal out
-        M[3 * c:3 * c + 3, 3 * c:3 * c + 3] += sim.inertia[b].mass - rho * ops[c].added_mass_path
+        M[3 * c:3 * c + 3, 3 * c:3 * c + 3] += sim.inertia[b].mass
     V = np.concatenate([flow.kin[b].velocity for b in idx])
     rel = chain.q[1] - chain.q[0] - chain.rest[1]
     return float(0.5 * V @ M @ V + 0.5 * chain.k[0] * (chain.q[0] - chain.rest[0]) ** 2
