@@ -161,6 +161,13 @@ def kutta_root(q2: float, q1: float, q0: float, guess: float) -> float:
     return min(roots, key=lambda r: abs(r - guess))
 
 
+def _kutta_quadratic(a0, a1, b0, b1, d0, d1, old, cv, dt) -> tuple[float, float, float]:
+    """(q2, q1, q0) of one edge's Kutta condition in its shed circulation x: speeds a0 + a1 x before and
+    b0 + b1 x after the edge, potential jump d0 + d1 x (``old`` at the previous step), velocity term cv."""
+    return (-0.5 * (a1 * a1 - b1 * b1), -d1 / dt - (a0 * a1 - b0 * b1),
+            -(d0 - old) / dt - 0.5 * (a0 * a0 - b0 * b0) + cv)
+
+
 def inside_polygon(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
     """Boolean (P,): points strictly inside the closed polygon (crossing-number test)."""
     x, y = points[:, 0, None], points[:, 1, None]
@@ -417,7 +424,7 @@ class PanelFlow:
             a0, a1, b0, b1 = float(Ab[0, 0]), float(Ab[0, 1]), float(Aa[0, 0]), float(Aa[0, 1])
             d0, d1 = float(dph[0, 0]), float(dph[0, 1])
             xs, o, c = float(x[0]), float(old[0]), float(cv[0])
-            q = (-0.5 * (a1 * a1 - b1 * b1), -d1 / dt - (a0 * a1 - b0 * b1), -(d0 - o) / dt - 0.5 * (a0 * a0 - b0 * b0) + c)
+            q = _kutta_quadratic(a0, a1, b0, b1, d0, d1, o, c, dt)
             if q[1] * q[1] - 4.0 * q[0] * q[2] < 0.0:
                 self.kutta_vertex += 1
                 return np.array([kutta_root(*q, xs)])
@@ -465,8 +472,7 @@ class PanelFlow:
                 base[k] = 0.0
                 a0, a1, b0, b1 = Ab[c] @ base, Ab[c, k], Aa[c] @ base, Aa[c, k]
                 d0, d1 = dph[c] @ base, dph[c, k]
-                q2, q1 = -0.5 * (a1 * a1 - b1 * b1), -d1 / dt - (a0 * a1 - b0 * b1)
-                q0 = -(d0 - old[c]) / dt - 0.5 * (a0 * a0 - b0 * b0) + cv[c]
+                q2, q1, q0 = _kutta_quadratic(a0, a1, b0, b1, d0, d1, old[c], cv[c], dt)
                 vertex += int(q1 * q1 - 4.0 * q2 * q0 < 0.0)
                 xn = kutta_root(q2, q1, q0, x[c])
                 change = max(change, abs(xn - x[c]) / (1.0 + abs(xn)))
