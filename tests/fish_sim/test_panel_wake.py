@@ -85,3 +85,47 @@ def test_core_spreading_grows_cores_as_lamb_oseen_and_keeps_circulation():
     assert g.wake.cores[0] == 0.02
     with pytest.raises(ValueError, match="viscosity"):
         FlowParams(viscosity=-1.0)
+
+
+def test_a_blob_stepped_deep_into_a_body_is_stepped_again_outside_and_others_are_untouched():
+    # A blob at the nose of a foil in a 10 m/s stream, placed by a too-coarse step 8 cm inside the foil:
+    # stepped again in sub-steps resolved by its speed, it ends outside; a far blob's step is kept as given.
+    from fish_sim.physics.panel.flow import inside_polygon, nearest_on_outline
+    from fish_sim.physics.panel.geometry import leading_edge
+
+    foil = naca4("0018", 1.0, 64)
+    f = PanelFlow([FlowBody(foil)], FlowParams(free_stream=(-10.0, 0.0), blob_radius=0.05, max_vortices=50))
+    kin = [Kinematics([0, 0, 0], [0, 0, 0])]
+    f.solve(kin, shed=False)
+    le = leading_edge(foil)
+    pos = np.array([le + [0.004, 0.008], [30.0, 5.0]])  # the body frame's nose points to +x
+    f.wake.append(pos[0], 1.0, 0, 0, 0.05)
+    f.wake.append(pos[1], -1.0, 0, 1, 0.05)
+    new = np.array([le - [0.15, 0.0], [29.9, 5.0]])
+    _, depth = nearest_on_outline(new[:1], foil)
+    assert inside_polygon(new[:1], foil.vertices)[0] and depth[0] > f.params.reflect_depth
+    out = new.copy()
+    f._step_deep_again(pos, out, np.array([0, -1]), 0.0125, kin)
+    assert f.deep_restepped == 1
+    assert not inside_polygon(out[:1], foil.vertices)[0]
+    assert np.hypot(*(out[0] - pos[0])) < 0.0125 * 30.0  # moved at most at a few times the stream speed
+    np.testing.assert_array_equal(out[1], new[1])
+    # a blob the step left outside is not touched either
+    again = np.array([le + [0.1, 0.0], [29.9, 5.0]])
+    kept = again.copy()
+    f._step_deep_again(pos, kept, np.array([0, -1]), 0.0125, kin)
+    np.testing.assert_array_equal(kept, again)
+    assert f.deep_restepped == 1
+
+
+def test_obstacle_run_that_stepped_a_blob_through_the_nose_runs_on():
+    # (b 6, d 1.0) of the obstacle training grid: at t = 5.025 s a blob swept round the foil's nose went
+    # 6.6 cm inside in one step (3 sub-steps sized at the step's start) and the run stopped.
+    from fish_sim import scenario
+
+    sc = scenario.get("obstacle")
+    m = sc.build(sc.validate(dict(b=6.0, d=1.0)), 511595565)
+    while m.time < 5.3:
+        m.step(0.0)
+    assert m.sim.flow.deep_restepped >= 1
+    assert np.all(np.isfinite(m.sim.states()[0].velocity))

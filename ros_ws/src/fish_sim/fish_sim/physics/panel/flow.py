@@ -227,6 +227,7 @@ class PanelFlow:
         self._shed: list[dict] = []
         self._last_shed = None
         self.reflected = 0
+        self.deep_restepped = 0  # blobs stepped again by _step_deep_again
         self.kutta_vertex = 0  # edge solves that had no real root and took the least pressure jump
         self.prev_kin: list[Kinematics] | None = None
         self.prev_surfaces: list[Surface] | None = None
@@ -587,12 +588,69 @@ class PanelFlow:
                         p[slow] = q
                     xi = (p - k0.pose[:2]) @ R0
                     new[sel] = xi @ rotation(k1.pose[2]).T + k1.pose[:2]
+                self._step_deep_again(pos, new, owner, dt, new_kin)
             w.positions = new
             if self.params.viscosity > 0.0:
                 w.cores = np.sqrt(w.cores**2 + 4.0 * self.params.viscosity * dt)
             if new_kin is not None:
                 self._keep_outside(new_kin)
         self._merge()
+
+    def _step_deep_again(self, pos, new, owner, dt, new_kin):
+        """Step again, in place in ``new``, the blobs that ``advect`` put deeper than ``reflect_depth`` inside
+        their own body.
+
+        The sub-steps of ``advect`` are sized once from the approach speed at the start of the step, but a
+        blob swept round a leading edge speeds up within the step (from 1 to 16 m/s at the foil of
+        ``obstacle``) and a sub-step at its new speed can cut through the nose. Such a blob is stepped
+        again from its start in the frozen body frame, each sub-step moving it at most a third of its
+        gap (floored at 0.2 blob radii) at its current speed, up to ``max_substeps`` squared sub-steps, a
+        sub-step that ends inside reflected at once; blobs that did not go deep are untouched, so runs
+        where none did are unchanged bit for bit.
+        """
+        P = self.params
+        floor = 0.2 * P.blob_radius
+        for b, (k0, k1) in enumerate(zip(self.kin, new_kin)):
+            idx = np.nonzero(owner == b)[0]
+            if not len(idx):
+                continue
+            o = self.bodies[b].outline
+            R0, R1 = rotation(k0.pose[2]), rotation(k1.pose[2])
+            xi = (new[idx] - k1.pose[:2]) @ R1
+            ins = inside_polygon(xi, o.vertices)
+            if not np.any(ins):
+                continue
+            _, depth = nearest_on_outline(xi[ins], o)
+            idx = idx[ins][depth > P.reflect_depth]
+            if not len(idx):
+                continue
+            q = pos[idx].copy()
+            left = np.full(len(idx), float(dt))
+            for _ in range(P.max_substeps**2):
+                act = left > 0.0
+                if not np.any(act):
+                    break
+                qa = q[act]
+                r = self.velocity(qa, include_shed=False) - _body_velocity_at(qa, k0.pose, k0.velocity)
+                _, gap = nearest_on_outline((qa - k0.pose[:2]) @ R0, o)
+                speed = np.maximum(np.hypot(*r.T), 1e-12)
+                h = np.minimum(left[act], np.maximum(gap, floor) / (3.0 * speed))
+                qa = qa + h[:, None] * r
+                # within a panel length of the surface the panels' velocity can point into the body; a
+                # sub-step that ends inside is reflected as _keep_outside reflects a shallow blob
+                xb = (qa - k0.pose[:2]) @ R0
+                ins = inside_polygon(xb, o.vertices)
+                if np.any(ins):
+                    foot, dep = nearest_on_outline(xb[ins], o)
+                    nrm = (foot - xb[ins]) / np.maximum(dep, 1e-15)[:, None]
+                    xb[ins] = foot + nrm * np.maximum(dep, 0.5 * P.blob_radius)[:, None]
+                    qa = xb @ R0.T + k0.pose[:2]
+                    self.reflected += int(ins.sum())
+                q[act] = qa
+                left[act] -= h
+                left[left < 1e-12 * dt] = 0.0
+            self.deep_restepped += len(idx)
+            new[idx] = ((q - k0.pose[:2]) @ R0) @ R1.T + k1.pose[:2]
 
     def _radius(self, b: int) -> float:
         return float(np.hypot(*self.bodies[b].outline.vertices.T).max())
