@@ -8,8 +8,8 @@ Runs the four shipped estimators (fish_sensing/models/obstacle_<kind>.pt) on the
   estimate_ms    one window through the node's path: exact DMD + direct-mode network [ms], median
 and the issue's bounds: direct_mode <= 1.1 x time_cnn, direct_mode < 0.2 x baseline, estimate_ms < 5.
 Figures under out/figures/koopman/: predicted against true b and d (Fig. 5.9), cumulative |alpha|
-and DMD eigenvalues of a test run (Fig. 5.5, surface modes), training curves (Fig. 5.8) when the
-training wrote out/koopman/training_curves.json. The dataset is generated (and cached) if missing.
+and DMD eigenvalues of a test run (Fig. 5.5, surface modes), training curves (Fig. 5.8) from the
+curves file the shipped training wrote beside its manifest. The dataset is generated (and cached) if missing.
 Last line: one JSON object.
 
 Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/koopman_eval.py
@@ -195,7 +195,7 @@ def main(argv=None) -> dict:
     parser.add_argument("--models", default=str(oe.shipped_folder()))
     add_config_arguments(parser)
     parser.add_argument("--figures", default=str(ROOT / "out" / "figures" / "koopman"))
-    parser.add_argument("--curves", default=str(ROOT / "out" / "koopman" / "training_curves.json"))
+    parser.add_argument("--curves", default=None, help=f"training curves (Fig. 5.8); default: {oe.CURVES_FILE} in --models")
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument(
         "--field", action="store_true", help="also simulate b = 8.15, d = 0.18 with field sampling (Fig. 5.5 field)"
@@ -242,7 +242,7 @@ def main(argv=None) -> dict:
             8.15, 0.18, args.field_duration, min(10.0, args.field_duration / 2), 10, figs / "fig5_5_field.png"
         )
         written.append("fig5_5_field.png")
-    curves_path = Path(args.curves)
+    curves_path = Path(args.curves) if args.curves else Path(args.models) / oe.CURVES_FILE
     if curves_path.is_file():
         fig_curves(json.loads(curves_path.read_text()), figs / "fig5_8_training.png")
         written.append("fig5_8_training.png")

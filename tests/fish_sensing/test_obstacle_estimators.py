@@ -1,5 +1,6 @@
 """fish_sensing.obstacle_estimators, trained on tiny data of the SYNTHETIC stand-in scenario."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -119,3 +120,17 @@ def test_bad_training_configuration_is_refused(data):
         oe.TrainConfig(stop_factor=0.5)
     with pytest.raises(ValueError, match="kind must be one of"):
         oe.train("lstm", data, TINY)
+
+
+def test_the_command_line_ships_the_curves_of_fig_5_8_beside_the_manifest(data, tmp_path):
+    c = data.config
+    out = tmp_path / "models"
+    args = ["--kinds", "direct_mode", "--runs", "2", "--min-epochs", "2", "--max-epochs", "3", "--no-score"]
+    args += ["--out", str(out), "--scenario", c.scenario, "--cache", c.cache_dir, "--duration", str(c.duration)]
+    args += ["--grid", str(c.grid), "--n-val", str(c.n_val), "--n-test", str(c.n_test), "--processes", "1"]
+    oe.main(args)
+    manifest = json.loads((out / "obstacle_manifest.json").read_text())
+    curves = json.loads((out / oe.CURVES_FILE).read_text())
+    entry = manifest["estimators"]["direct_mode"]
+    assert [len(run) for run in curves["direct_mode"]] == entry["epochs"]
+    assert [min(run) for run in curves["direct_mode"]] == pytest.approx(entry["min_val_loss"], rel=1e-4)

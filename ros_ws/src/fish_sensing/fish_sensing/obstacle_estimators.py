@@ -486,6 +486,9 @@ def _score(out: Path, kinds, data: ObstacleDataset, manifest: dict) -> None:
     manifest["n_test_windows"] = len(test)
 
 
+CURVES_FILE = "obstacle_training_curves.json"  # validation loss per epoch and run, per kind
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description="train the estimators of §5.4 on the obstacle dataset")
     parser.add_argument("--kinds", default="all", help=f"comma-separated subset of {KINDS}, or all")
@@ -496,7 +499,9 @@ def main(argv=None) -> None:
     parser.add_argument("--out", default=str(shipped_folder()), help="folder for obstacle_<kind>.pt and the manifest")
     add_config_arguments(parser)
     parser.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
-    parser.add_argument("--curves", default="out/koopman/training_curves.json")
+    parser.add_argument(
+        "--curves", default=None, help=f"validation curves (Fig. 5.8); default: {CURVES_FILE} in --out"
+    )
     parser.add_argument("--no-score", action="store_true", help="train on T and V only; score on E later")
     parser.add_argument("--score-only", action="store_true", help="only score the saved estimators on E")
     args = parser.parse_args(argv)
@@ -551,9 +556,13 @@ def main(argv=None) -> None:
     if not args.no_score:
         _score(out, kinds, data, manifest)
     manifest_path.write_text(json.dumps(manifest, indent=1) + "\n")
-    Path(args.curves).parent.mkdir(parents=True, exist_ok=True)
-    previous = json.loads(Path(args.curves).read_text()) if Path(args.curves).is_file() else {}
-    Path(args.curves).write_text(json.dumps(previous | curves))
+    # Beside the manifest and shipped with it (small: rounded to 5 digits), so that Fig. 5.8 of the shipped
+    # training can be drawn from a clean clone.
+    cpath = Path(args.curves) if args.curves else out / CURVES_FILE
+    cpath.parent.mkdir(parents=True, exist_ok=True)
+    previous = json.loads(cpath.read_text()) if cpath.is_file() else {}
+    rounded = {k: [[float(f"{v:.5g}") for v in run] for run in runs] for k, runs in curves.items()}
+    cpath.write_text(json.dumps(previous | rounded, separators=(",", ":")) + "\n")
 
 
 if __name__ == "__main__":
