@@ -649,6 +649,12 @@ class PanelFlow:
                 q[act] = qa
                 left[act] -= h
                 left[left < 1e-12 * dt] = 0.0
+            rest = left > 0.0
+            if np.any(rest):  # out of sub-steps: the rest in one, and _keep_outside judges where it ends
+                qr = q[rest]
+                q[rest] = qr + left[rest, None] * (
+                    self.velocity(qr, include_shed=False) - _body_velocity_at(qr, k0.pose, k0.velocity)
+                )
             self.deep_restepped += len(idx)
             new[idx] = ((q - k0.pose[:2]) @ R0) @ R1.T + k1.pose[:2]
 
