@@ -597,8 +597,8 @@ class PanelFlow:
         self._merge()
 
     def _step_deep_again(self, pos, new, owner, dt, new_kin):
-        """Step again, in place in ``new``, the blobs that ``advect`` put deeper than ``reflect_depth`` inside
-        their own body.
+        """Step again, in place in ``new``, the blobs that ``advect`` moved from outside their own body to
+        deeper than ``reflect_depth`` inside it.
 
         The sub-steps of ``advect`` are sized once from the approach speed at the start of the step, but a
         blob swept round a leading edge speeds up within the step (from 1 to 16 m/s at the foil of
@@ -622,6 +622,8 @@ class PanelFlow:
                 continue
             _, depth = nearest_on_outline(xi[ins], o)
             idx = idx[ins][depth > P.reflect_depth]
+            # a blob already inside at the start is not a step's doing: _keep_outside stops the run
+            idx = idx[~inside_polygon((pos[idx] - k0.pose[:2]) @ R0, o.vertices)]
             if not len(idx):
                 continue
             q = pos[idx].copy()
