@@ -119,6 +119,9 @@ def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
             break
     assert set(pids) == {"simulator", "gait", "recorder"}, "".join(lines)
     assert all(_alive(p) for p in pids.values())
+    # "recording to" means the recorder's subscriptions matched, not that a message arrived; give the
+    # simulator time to publish a few (it runs at 20 Hz and more) before the interrupt, or the bag can be empty
+    time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, "".join(lines) + out
