@@ -644,8 +644,7 @@ class PanelFlow:
                 ins = inside_polygon(xb, o.vertices)
                 if np.any(ins):
                     foot, dep = nearest_on_outline(xb[ins], o)
-                    nrm = (foot - xb[ins]) / np.maximum(dep, 1e-15)[:, None]
-                    xb[ins] = foot + nrm * np.maximum(dep, 0.5 * P.blob_radius)[:, None]
+                    xb[ins] = self._reflected(xb[ins], foot, dep)
                     qa = xb @ R0.T + k0.pose[:2]
                     self.reflected += int(ins.sum())
                 q[act] = qa
@@ -686,11 +685,14 @@ class PanelFlow:
                 raise SimulationDiverged(
                     f"wake vortex {j} (Gamma={w.gammas[j]:.4g} m^2/s) is {depth.max():.3g} m inside body {b} "
                     f"({o.name}) at t={self.time:.6g} s, world position {w.positions[j]}")
-            # reflected through the surface and kept at least a blob radius outside
-            nrm = (foot - xi) / np.maximum(depth, 1e-15)[:, None]
-            out = foot + nrm * np.maximum(depth, 0.5 * self.params.blob_radius)[:, None]
-            w.positions[idx] = out @ R.T + k.pose[:2]
+            w.positions[idx] = self._reflected(xi, foot, depth) @ R.T + k.pose[:2]
             self.reflected += len(idx)
+
+    def _reflected(self, xi, foot, depth):
+        """Body-frame points ``xi`` inside a body, ``depth`` below their nearest outline points ``foot``,
+        reflected through the surface and kept at least half a blob radius outside."""
+        nrm = (foot - xi) / np.maximum(depth, 1e-15)[:, None]
+        return foot + nrm * np.maximum(depth, 0.5 * self.params.blob_radius)[:, None]
 
     def _merge(self):
         """Merge far-wake blob pairs until at most ``max_vortices`` per shedding edge remain.
