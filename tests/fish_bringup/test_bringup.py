@@ -119,8 +119,9 @@ def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
             break
     assert set(pids) == {"simulator", "gait", "recorder"}, "".join(lines)
     assert all(_alive(p) for p in pids.values())
-    # "recording to" means the recorder's subscriptions matched, not that a message arrived; give the
-    # simulator time to publish a few (it runs at 20 Hz and more) before the interrupt, or the bag can be empty
+    # Interrupted at once, a fresh-clone run once got a bag without /fish/kinematics or /clock although the
+    # probe had seen the recorder subscribe to both (cause not traced; see the 2026-12-15 closing note): the
+    # test checks the shutdown, so it lets the recorder settle first.
     time.sleep(2.0)
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
