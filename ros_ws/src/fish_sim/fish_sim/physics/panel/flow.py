@@ -583,7 +583,7 @@ class PanelFlow:
                         r = rel[slow]
                         for i in range(nsub):
                             if i:
-                                r = self.velocity(q, include_shed=False) - _body_velocity_at(q, k0.pose, k0.velocity)
+                                r = self._relative_velocity(q, k0)
                             q = q + h * r
                         p[slow] = q
                     xi = (p - k0.pose[:2]) @ R0
@@ -633,7 +633,7 @@ class PanelFlow:
                 if not np.any(act):
                     break
                 qa = q[act]
-                r = self.velocity(qa, include_shed=False) - _body_velocity_at(qa, k0.pose, k0.velocity)
+                r = self._relative_velocity(qa, k0)
                 _, gap = nearest_on_outline((qa - k0.pose[:2]) @ R0, o)
                 speed = np.maximum(np.hypot(*r.T), 1e-12)
                 h = np.minimum(left[act], np.maximum(gap, floor) / (3.0 * speed))
@@ -653,9 +653,7 @@ class PanelFlow:
             rest = left > 0.0
             if np.any(rest):  # out of sub-steps: the rest in one, and _keep_outside judges where it ends
                 qr = q[rest]
-                q[rest] = qr + left[rest, None] * (
-                    self.velocity(qr, include_shed=False) - _body_velocity_at(qr, k0.pose, k0.velocity)
-                )
+                q[rest] = qr + left[rest, None] * self._relative_velocity(qr, k0)
             self.deep_restepped += len(idx)
             new[idx] = ((q - k0.pose[:2]) @ R0) @ R1.T + k1.pose[:2]
 
@@ -687,6 +685,11 @@ class PanelFlow:
                     f"({o.name}) at t={self.time:.6g} s, world position {w.positions[j]}")
             w.positions[idx] = self._reflected(xi, foot, depth) @ R.T + k.pose[:2]
             self.reflected += len(idx)
+
+    def _relative_velocity(self, points, k: Kinematics) -> np.ndarray:
+        """Flow velocity (m/s) at ``points`` (wake blobs, shed panels left out) relative to the body of ``k``
+        moving rigidly through them: what a blob's sub-step in that body's frozen frame moves with."""
+        return self.velocity(points, include_shed=False) - _body_velocity_at(points, k.pose, k.velocity)
 
     def _reflected(self, xi, foot, depth):
         """Body-frame points ``xi`` inside a body, ``depth`` below their nearest outline points ``foot``,
