@@ -119,17 +119,15 @@ def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
             break
     assert set(pids) == {"simulator", "gait", "recorder"}, "".join(lines)
     assert all(_alive(p) for p in pids.values())
-    # Interrupted at once, a fresh-clone run once got a bag without /fish/kinematics or /clock although the
-    # probe had seen the recorder subscribe to both (cause not traced; see the 2026-12-15 closing note): the
-    # test checks the shutdown, so it lets the recorder settle first.
-    time.sleep(2.0)
+    # Interrupted at once: "recording to" must mean that the recorder records every expected topic
+    # (the recorder's own sim-time clock subscription to /clock used to pass for its recording of it).
     proc.send_signal(signal.SIGINT)
     out, _ = proc.communicate(timeout=60)
     assert proc.returncode == 0, "".join(lines) + out
     assert "stopped: simulator exit code 0, gait exit code 0, recorder exit code 0" in out
     assert not [name for name, pid in pids.items() if _alive(pid)]
     info = bag_info(tmp_path / "bag")  # finalized by the recorder on the way down
-    assert "/fish/kinematics" in info.topics and "/clock" in info.topics
+    assert {"/fish/kinematics", "/clock"} <= set(info.topics), sorted(info.topics)
 
 
 def test_children_go_when_bringup_is_killed(tmp_path):

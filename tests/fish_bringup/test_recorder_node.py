@@ -10,6 +10,7 @@ from rclpy.serialization import deserialize_message
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from fish_bringup.nodes.bringup import GraphProbe
 from fish_bringup.nodes.recorder import RecorderNode
 from fish_bringup.qos import qos_list_from_yaml
 from fish_bringup.reader import bag_info, read_messages
@@ -127,3 +128,19 @@ def test_a_best_effort_publisher_joining_a_reliable_topic_is_heard(ros, tmp_path
     rec.writer.close()
     got = sorted(m.message.torque for m in read_messages(tmp_path / "bag"))
     assert got == [0.0, 1.0, 2.0, 3.0, 4.0, 100.0, 101.0, 102.0, 103.0, 104.0]
+
+
+def test_the_probe_tells_a_sim_time_recorder_s_clock_from_its_recording_of_clock(ros, tmp_path):
+    # With use_sim_time the recorder's own clock subscribes to /clock before any recording does: a
+    # probe counting one subscription would call the recorder ready while /clock is not in the bag.
+    probe = GraphProbe(context=ros.context)
+    try:
+        rec = _recorder(ros, tmp_path / "bag", topics=["/clock"], use_sim_time=True, discovery_period=0.5)
+        assert ros.spin_until(lambda: probe.subscribed_by("recorder", ["/clock"]), 10.0)  # the clock's alone
+        assert not probe.subscribed_by("recorder", ["/clock"], use_sim_time=True)
+        assert "/clock" not in rec.subs
+        pub = ros.node("source").create_publisher(Clock, "/clock", 10)
+        assert ros.spin_until(lambda: probe.subscribed_by("recorder", ["/clock"], use_sim_time=True), 10.0)
+        assert "/clock" in rec.subs and pub.get_subscription_count() == 2
+    finally:
+        probe.destroy()

@@ -37,10 +37,15 @@ class GraphProbe:
         """Topics with at least one publisher (not counting this probe)."""
         return {t for t, _ in self.node.get_topic_names_and_types() if self.node.count_publishers(t) > 0}
 
-    def subscribed_by(self, node_name: str, topics) -> bool:
-        """True when node_name subscribes to every topic in topics."""
+    def subscribed_by(self, node_name: str, topics, use_sim_time: bool = False) -> bool:
+        """True when node_name subscribes to every topic in topics.
+
+        A node with use_sim_time holds a /clock subscription of its own clock's, so its recording of
+        /clock is there only when it has two.
+        """
         for t in topics:
-            if not any(i.node_name == node_name for i in self.node.get_subscriptions_info_by_topic(t)):
+            held = sum(i.node_name == node_name for i in self.node.get_subscriptions_info_by_topic(t))
+            if held < (2 if use_sim_time and t == "/clock" else 1):
                 return False
         return True
 
@@ -109,12 +114,13 @@ def run_graph(
         graph.start()
         if record:
             topics = config.record.get("topics") or None
-            graph.add(recorder_spec(record, topics, use_sim_time="/clock" in config.expect_topics))
+            sim_time = "/clock" in config.expect_topics
+            graph.add(recorder_spec(record, topics, use_sim_time=sim_time))
         spin = lambda: rclpy.spin_once(probe.node, timeout_sec=0.05)  # noqa: E731
         graph.wait_for_topics(probe.live_topics, timeout=timeout, step=spin)
         if record:
             topics = config.record.get("topics") or config.expect_topics
-            graph.wait_until(lambda: probe.subscribed_by("recorder", topics), timeout, "recorder subscriptions", spin)
+            graph.wait_until(lambda: probe.subscribed_by("recorder", topics, sim_time), timeout, "recorder subscriptions", spin)
             graph.log(f"recording to {record}")
         end = None if duration is None else time.monotonic() + duration
         while end is None or time.monotonic() < end:
