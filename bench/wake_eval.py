@@ -243,7 +243,7 @@ def main(argv=None) -> int:
     scatter = plot_network_scatter(manifest, args.figures)
     if scatter:
         figures.append(scatter)
-    print("figures: " + ", ".join(str(p.relative_to(ROOT)) for p in figures), flush=True)
+    print("figures: " + ", ".join(str(p.relative_to(ROOT) if p.is_relative_to(ROOT) else p) for p in figures), flush=True)
 
     accuracy_out = {c: r["accuracy"] for c, r in results.items()}
     by_distance = {c: r["by_distance"] for c, r in results.items()}
