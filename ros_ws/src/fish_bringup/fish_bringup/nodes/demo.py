@@ -61,7 +61,7 @@ def run(args) -> int:
         graph.add(recorder_spec(bag, config.record.get("topics") or None, use_sim_time=True))
         graph.wait_for_topics(probe.live_topics, timeout=60.0, step=spin)
         graph.wait_until(
-            lambda: probe.subscribed_by("recorder", config.expect_topics, True) and pause.service_is_ready(),
+            lambda: probe.subscribed_by("recorder", config.expect_topics, use_sim_time=True) and pause.service_is_ready(),
             30.0,
             "recorder subscriptions and the pause service",
             spin,
