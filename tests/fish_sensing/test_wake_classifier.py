@@ -278,3 +278,26 @@ def test_learning_rate_decay_changes_training_and_is_validated(data):
         TrainConfig(lr_decay=0.0)
     with pytest.raises(ValueError, match="lr_decay"):
         TrainConfig(lr_decay=1.5)
+    for bad in (0.0, -1e-3, float("nan")):
+        with pytest.raises(ValueError, match="learning_rate"):
+            TrainConfig(learning_rate=bad)
+
+
+def test_a_moving_average_of_the_weights_is_what_is_validated_and_kept(data):
+    d = data["head"]
+    spec = wake_classifier.make_spec(d, "st")
+    base = TrainConfig(train_per_run=10, val_per_run=5, val_every=1, max_iterations=2)
+    plain, _ = wake_classifier.train_once(d, spec, base, seed=11)
+    # an average that forgets at once is the trained weights themselves
+    instant, _ = wake_classifier.train_once(d, spec, replace(base, ema_decay=1e-12), seed=11)
+    slow, slow_rec = wake_classifier.train_once(d, spec, replace(base, ema_decay=0.9), seed=11)
+    again, again_rec = wake_classifier.train_once(d, spec, replace(base, ema_decay=0.9), seed=11)
+    for p, q in zip(plain.state_dict().values(), instant.state_dict().values()):
+        torch.testing.assert_close(p, q)
+    w = [next(iter(n.parameters())) for n in (plain, slow, again)]
+    assert not torch.equal(w[0], w[1])  # the average lags the trained weights
+    assert torch.equal(w[1], w[2]) and slow_rec["history"] == again_rec["history"]  # and is seeded
+    with pytest.raises(ValueError, match="ema_decay"):
+        TrainConfig(ema_decay=1.0)
+    with pytest.raises(ValueError, match="ema_decay"):
+        TrainConfig(ema_decay=-0.1)

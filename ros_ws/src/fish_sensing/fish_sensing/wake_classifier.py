@@ -178,6 +178,10 @@ class TrainConfig:
     batch_size: int = 64
     learning_rate: float = 1e-3
     lr_decay: float = 1.0  # learning rate multiplied by this after every iteration (1: constant, as shipped)
+    # Weights validated and kept are an exponential moving average of the trained ones, updated after
+    # every batch with this decay (0: the trained weights themselves). The average smooths the batch-to-
+    # batch jitter of Adam, which makes networks of one recipe differ widely at the kept checkpoint.
+    ema_decay: float = 0.0
     restarts: int = 5  # K: networks trained from random weights; the best is kept
     # Index of the first restart: restarts first_restart .. first_restart + K - 1 have the seeds they
     # would have in one longer run, so K networks can be trained in several processes and joined by
@@ -195,8 +199,12 @@ class TrainConfig:
             raise ValueError(f"min_iterations must be in [0, max_iterations], got {self.min_iterations}")
         if self.stop_factor <= 1.0:
             raise ValueError(f"stop_factor must exceed 1, got {self.stop_factor}")
+        if not (math.isfinite(self.learning_rate) and self.learning_rate > 0.0):
+            raise ValueError(f"learning_rate must be positive and finite, got {self.learning_rate}")
         if not 0.0 < self.lr_decay <= 1.0:
             raise ValueError(f"lr_decay must be in (0, 1], got {self.lr_decay}")
+        if not 0.0 <= self.ema_decay < 1.0:
+            raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
         if self.keep not in KEEP:
             raise ValueError(f"keep must be one of {KEEP}, got {self.keep!r}")
 
@@ -231,6 +239,12 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
     net = WakeNet(spec)
     opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
     sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=cfg.lr_decay)
+    ema = None
+    if cfg.ema_decay > 0.0:
+        ema = torch.optim.swa_utils.AveragedModel(
+            net, multi_avg_fn=torch.optim.swa_utils.get_ema_multi_avg_fn(cfg.ema_decay)
+        )
+    kept = net if ema is None else ema.module  # the weights validated and returned
     best_loss, best_state, history = math.inf, None, []
     best_key, best_it = None, 0
     for it in range(1, cfg.max_iterations + 1):
@@ -243,20 +257,21 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
             opt.zero_grad()
             loss_fn(net(x[idx]), y[idx]).backward()
             opt.step()
+            if ema is not None:
+                ema.update_parameters(net)
         sched.step()
         if it % cfg.val_every == 0:
-            scores = evaluate(net, data.draw("validation", cfg.val_per_run, rng))
+            scores = evaluate(kept, data.draw("validation", cfg.val_per_run, rng))
             val = scores["loss"]
             history.append((it, val))
             key = (-val,) if cfg.keep == "loss" else selection_key(scores, spec.heads)
             if best_key is None or key > best_key:
-                best_key, best_it, best_state = key, it, {k: v.clone() for k, v in net.state_dict().items()}
+                best_key, best_it, best_state = key, it, {k: v.clone() for k, v in kept.state_dict().items()}
             best_loss = min(best_loss, val)
             # the stopping rule of §4.3 watches the loss whichever checkpoint is kept
             if it >= cfg.min_iterations and val > cfg.stop_factor * best_loss:
                 break
-    if best_state is not None:
-        net.load_state_dict(best_state)
+    net.load_state_dict(best_state if best_state is not None else kept.state_dict())
     return net, {
         "seed": seed,
         "iterations": it,
@@ -509,7 +524,11 @@ def _train_command(argv=None) -> int:
         help="checkpoint kept: lowest validation loss or best accuracy",
     )
     ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
+    ap.add_argument("--learning-rate", type=float, default=TrainConfig.learning_rate, help="Adam's step size")
     ap.add_argument("--lr-decay", type=float, default=TrainConfig.lr_decay, help="learning-rate factor per iteration")
+    ap.add_argument(
+        "--ema-decay", type=float, default=TrainConfig.ema_decay, help="keep a moving average of the weights (0: off)"
+    )
     ap.add_argument("--seed", type=int, default=0, help="seed of the dataset and of the training")
     ap.add_argument("--distances", type=float, nargs="+", default=None, help="subset of D [m]")
     ap.add_argument("--duration", type=float, default=DatasetConfig.duration, help="recorded seconds per run")
@@ -555,7 +574,9 @@ def _train_command(argv=None) -> int:
         min_iterations=args.min_iterations,
         keep=args.keep,
         batch_size=args.batch_size,
+        learning_rate=args.learning_rate,
         lr_decay=args.lr_decay,
+        ema_decay=args.ema_decay,
         train_per_run=args.train_per_run,
         select_windows=args.select_windows,
         seed=args.seed,
