@@ -55,6 +55,27 @@ def test_architecture_of_fig_4_4():
     assert [o.shape for o in st(torch.randn(2, 1, 150))] == [(2, 27)]
 
 
+def test_convolutions_without_relu_leave_max_pooling_their_only_nonlinearity(data, tmp_path):
+    net = WakeNet(replace(spec(2), conv_activation="none"))
+    assert not any(isinstance(m, torch.nn.ReLU) for b in net.branches for m in b.modules())
+    assert sum(isinstance(m, torch.nn.MaxPool1d) for m in net.branches[0].modules()) == 4
+    assert net.dense[0].in_features == 2 * 5 * 3  # the same shapes as with ReLU
+    # still not linear: max pooling makes f(-x) differ from -f(x)
+    x = torch.randn(3, 1, 150)
+    assert not torch.allclose(net.branches[0](-x), -net.branches[0](x))
+    # the activation travels with the weights, and training builds what its configuration names
+    wake_classifier.save(net, tmp_path / "n.pt")
+    assert wake_classifier.load(tmp_path / "n.pt").spec.conv_activation == "none"
+    cfg = replace(TINY, restarts=1, max_iterations=2, conv_activation="none")
+    res = wake_classifier.train_best_of_k(data["head"], "st", cfg)
+    assert res.net.spec.conv_activation == "none"
+    assert not any(isinstance(m, torch.nn.ReLU) for m in res.net.branches.modules())
+    with pytest.raises(ValueError, match="conv_activation"):
+        replace(spec(1), conv_activation="tanh")
+    with pytest.raises(ValueError, match="conv_activation"):
+        TrainConfig(conv_activation="sigmoid")
+
+
 def test_loss_is_the_summed_cross_entropy_of_eq_4_4():
     logits = [torch.randn(6, 3) for _ in range(3)]
     targets = torch.randint(0, 3, (6, 3))

@@ -27,6 +27,7 @@ from fish_sensing.wake_dataset import LABEL_NAMES, CaseData, WindowSet
 PARAM_TASK = "params"  # heads T, A, u_inf
 ST_TASK = "st"  # one head over the St labels
 TASKS = (PARAM_TASK, ST_TASK)
+CONV_ACTIVATIONS = ("relu", "none")  # NetSpec.conv_activation
 
 
 def task_heads(task: str) -> tuple[str, ...]:
@@ -54,6 +55,14 @@ class NetSpec:
     kernel_size: int = 7
     n_conv: int = 4
     dense: tuple[int, ...] = (200, 100, 100, 50)
+    # What follows each convolution before its pooling: "relu", or "none", where the max pooling is the
+    # convolutions' only nonlinearity (as §4.3 reads: pooling "introduce[s] nonlinearity during each
+    # iteration"; only the dense network is called ReLU-activated). Without a ReLU no kernel can die.
+    conv_activation: str = "relu"
+
+    def __post_init__(self):
+        if self.conv_activation not in CONV_ACTIVATIONS:
+            raise ValueError(f"conv_activation must be one of {CONV_ACTIVATIONS}, got {self.conv_activation!r}")
 
     @classmethod
     def from_json(cls, text: str) -> NetSpec:
@@ -71,7 +80,10 @@ class _Branch(nn.Module):
         super().__init__()
         layers, ch, n = [], 1, spec.window
         for _ in range(spec.n_conv):
-            layers += [nn.Conv1d(ch, spec.kernels, spec.kernel_size), nn.ReLU(), nn.MaxPool1d(2)]
+            layers.append(nn.Conv1d(ch, spec.kernels, spec.kernel_size))
+            if spec.conv_activation == "relu":
+                layers.append(nn.ReLU())
+            layers.append(nn.MaxPool1d(2))
             ch, n = spec.kernels, (n - spec.kernel_size + 1) // 2
         if n < 1:
             raise ValueError(f"window {spec.window} is too short for {spec.n_conv} convolutions of {spec.kernel_size}")
@@ -182,6 +194,7 @@ class TrainConfig:
     # every batch with this decay (0: the trained weights themselves). The average smooths the batch-to-
     # batch jitter of Adam, which makes networks of one recipe differ widely at the kept checkpoint.
     ema_decay: float = 0.0
+    conv_activation: str = "relu"  # NetSpec.conv_activation of the networks trained
     restarts: int = 5  # K: networks trained from random weights; the best is kept
     # Index of the first restart: restarts first_restart .. first_restart + K - 1 have the seeds they
     # would have in one longer run, so K networks can be trained in several processes and joined by
@@ -205,6 +218,8 @@ class TrainConfig:
             raise ValueError(f"lr_decay must be in (0, 1], got {self.lr_decay}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
+        if self.conv_activation not in CONV_ACTIVATIONS:
+            raise ValueError(f"conv_activation must be one of {CONV_ACTIVATIONS}, got {self.conv_activation!r}")
         if self.keep not in KEEP:
             raise ValueError(f"keep must be one of {KEEP}, got {self.keep!r}")
 
@@ -219,7 +234,7 @@ class TrainResult:
     seconds: float = 0.0
 
 
-def make_spec(data: CaseData, task: str, window: int | None = None) -> NetSpec:
+def make_spec(data: CaseData, task: str, window: int | None = None, conv_activation: str = "relu") -> NetSpec:
     heads = task_heads(task)
     return NetSpec(
         data_case=data.case.name,
@@ -229,6 +244,7 @@ def make_spec(data: CaseData, task: str, window: int | None = None) -> NetSpec:
         labels=tuple(tuple(float(v) for v in data.label_values[h]) for h in heads),
         scale=tuple(float(s) for s in data.scale()),
         window=window or data.length,
+        conv_activation=conv_activation,
     )
 
 
@@ -300,7 +316,7 @@ def train_best_of_k(
     play no part in the choice.
     """
     t0 = time.perf_counter()
-    spec = make_spec(data, task)
+    spec = make_spec(data, task, conv_activation=cfg.conv_activation)
     per_run = max(1, cfg.select_windows // len(data.series))
     select = data.draw("validation", per_run, np.random.default_rng([cfg.seed, 1]))
     best, best_key, records = None, None, []
@@ -523,6 +539,12 @@ def _train_command(argv=None) -> int:
         default=TrainConfig.keep,
         help="checkpoint kept: lowest validation loss or best accuracy",
     )
+    ap.add_argument(
+        "--conv-activation",
+        choices=CONV_ACTIVATIONS,
+        default=TrainConfig.conv_activation,
+        help="after each convolution: ReLU, or none (max pooling the only nonlinearity)",
+    )
     ap.add_argument("--batch-size", type=int, default=TrainConfig.batch_size)
     ap.add_argument("--learning-rate", type=float, default=TrainConfig.learning_rate, help="Adam's step size")
     ap.add_argument("--lr-decay", type=float, default=TrainConfig.lr_decay, help="learning-rate factor per iteration")
@@ -577,6 +599,7 @@ def _train_command(argv=None) -> int:
         learning_rate=args.learning_rate,
         lr_decay=args.lr_decay,
         ema_decay=args.ema_decay,
+        conv_activation=args.conv_activation,
         train_per_run=args.train_per_run,
         select_windows=args.select_windows,
         seed=args.seed,
