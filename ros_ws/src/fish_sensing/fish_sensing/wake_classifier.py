@@ -192,8 +192,8 @@ class TrainConfig:
     learning_rate: float = 1e-3
     lr_decay: float = 1.0  # learning rate multiplied by this after every iteration (1: constant, as shipped)
     # Weights validated and kept are an exponential moving average of the trained ones, updated after
-    # every batch with this decay (0: the trained weights themselves). The average smooths the batch-to-
-    # batch jitter of Adam, which makes networks of one recipe differ widely at the kept checkpoint.
+    # every batch with this decay (0: the trained weights themselves): it smooths Adam's batch-to-batch
+    # jitter out of the checkpoint kept.
     ema_decay: float = 0.0
     conv_activation: str = "relu"  # NetSpec.conv_activation of the networks trained
     restarts: int = 5  # K: networks trained from random weights; the best is kept
