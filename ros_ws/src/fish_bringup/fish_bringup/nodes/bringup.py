@@ -120,8 +120,12 @@ def run_graph(
         graph.wait_for_topics(probe.live_topics, timeout=timeout, step=spin)
         if record:
             topics = config.record.get("topics") or config.expect_topics
-            ready = lambda: probe.subscribed_by("recorder", topics, use_sim_time=sim_time)  # noqa: E731
-            graph.wait_until(ready, timeout, "recorder subscriptions", spin)
+            graph.wait_until(
+                lambda: probe.subscribed_by("recorder", topics, use_sim_time=sim_time),
+                timeout,
+                "recorder subscriptions",
+                spin,
+            )
             graph.log(f"recording to {record}")
         end = None if duration is None else time.monotonic() + duration
         while end is None or time.monotonic() < end:
