@@ -322,3 +322,52 @@ def test_a_moving_average_of_the_weights_is_what_is_validated_and_kept(data):
         TrainConfig(ema_decay=1.0)
     with pytest.raises(ValueError, match="ema_decay"):
         TrainConfig(ema_decay=-0.1)
+
+
+def _training_inputs(monkeypatch):
+    """Patch WakeNet.forward to record the windows of every training batch (grad enabled)."""
+    seen, forward = [], wake_classifier.WakeNet.forward
+
+    def recording(self, x):
+        if torch.is_grad_enabled():
+            seen.append(x.detach().clone())
+        return forward(self, x)
+
+    monkeypatch.setattr(wake_classifier.WakeNet, "forward", recording)
+    return seen
+
+
+def test_input_noise_perturbs_the_training_windows_by_its_fraction_of_the_scale(data, monkeypatch):
+    d = data["head"]
+    spec = wake_classifier.make_spec(d, "st")
+    base = TrainConfig(train_per_run=10, val_per_run=5, val_every=1, max_iterations=1)
+    seen = _training_inputs(monkeypatch)
+    wake_classifier.train_once(d, spec, base, seed=11)
+    clean, seen[:] = torch.cat(seen), []
+    wake_classifier.train_once(d, spec, replace(base, input_noise=0.3), seed=11)
+    noisy, seen[:] = torch.cat(seen), []
+    wake_classifier.train_once(d, spec, replace(base, input_noise=0.3), seed=11)
+    again = torch.cat(seen)
+    # the same windows in the same order, plus noise of 0.3 x the input scale; seeded
+    rel = ((noisy - clean) / torch.tensor(spec.scale).view(1, -1, 1)).numpy()
+    assert abs(rel.std() - 0.3) < 0.02 and abs(rel.mean()) < 0.02
+    assert torch.equal(noisy, again)
+    for bad in (-0.1, float("nan")):
+        with pytest.raises(ValueError, match="input_noise"):
+            TrainConfig(input_noise=bad)
+
+
+def test_weight_decay_shrinks_the_weights_and_is_validated(data):
+    d = data["head"]
+    spec = wake_classifier.make_spec(d, "st")
+    base = TrainConfig(train_per_run=10, val_per_run=5, val_every=1, max_iterations=2)
+    plain, _ = wake_classifier.train_once(d, spec, base, seed=11)
+    decayed, _ = wake_classifier.train_once(d, spec, replace(base, weight_decay=300.0), seed=11)
+
+    def norm(net):
+        return float(sum((p**2).sum() for n, p in net.named_parameters() if "weight" in n))
+
+    assert norm(decayed) < 0.5 * norm(plain)
+    for bad in (-1e-4, float("inf")):
+        with pytest.raises(ValueError, match="weight_decay"):
+            TrainConfig(weight_decay=bad)

@@ -195,6 +195,11 @@ class TrainConfig:
     # every batch with this decay (0: the trained weights themselves): it smooths Adam's batch-to-batch
     # jitter out of the checkpoint kept.
     ema_decay: float = 0.0
+    # Regularisation (0: off, as every network shipped before 2026-12-17): decoupled weight decay per
+    # Adam step (AdamW), and Gaussian noise added to each training window, its std a fraction of each
+    # input's scale (NetSpec.scale), drawn from the training's seeded generator.
+    weight_decay: float = 0.0
+    input_noise: float = 0.0
     conv_activation: str = "relu"  # NetSpec.conv_activation of the networks trained
     restarts: int = 5  # K: networks trained from random weights; the best is kept
     # Index of the first restart: restarts first_restart .. first_restart + K - 1 have the seeds they
@@ -219,6 +224,10 @@ class TrainConfig:
             raise ValueError(f"lr_decay must be in (0, 1], got {self.lr_decay}")
         if not 0.0 <= self.ema_decay < 1.0:
             raise ValueError(f"ema_decay must be in [0, 1), got {self.ema_decay}")
+        for name in ("weight_decay", "input_noise"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} must be finite and >= 0, got {v}")
         if self.conv_activation not in CONV_ACTIVATIONS:
             raise ValueError(f"conv_activation must be one of {CONV_ACTIVATIONS}, got {self.conv_activation!r}")
         if self.keep not in KEEP:
@@ -254,7 +263,13 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     net = WakeNet(spec)
-    opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
+    if cfg.weight_decay > 0.0:
+        opt = torch.optim.AdamW(net.parameters(), lr=cfg.learning_rate, weight_decay=cfg.weight_decay)
+    else:
+        opt = torch.optim.Adam(net.parameters(), lr=cfg.learning_rate)
+    noise_sd = (cfg.input_noise * np.asarray(spec.scale, dtype=np.float32))[None, :, None]
+    # its own generator, so that with or without noise the same windows train in the same order
+    noise_rng = np.random.default_rng([seed, 7])
     sched = torch.optim.lr_scheduler.ExponentialLR(opt, gamma=cfg.lr_decay)
     ema = None
     if cfg.ema_decay > 0.0:
@@ -267,7 +282,10 @@ def train_once(data: CaseData, spec: NetSpec, cfg: TrainConfig, seed: int) -> tu
     for it in range(1, cfg.max_iterations + 1):
         net.train()
         w = data.draw("train", cfg.train_per_run, rng)
-        x, y = torch.from_numpy(w.x), _targets(spec, w.labels)
+        wx = w.x
+        if cfg.input_noise > 0.0:
+            wx = wx + (noise_sd * noise_rng.standard_normal(wx.shape)).astype(np.float32)
+        x, y = torch.from_numpy(wx), _targets(spec, w.labels)
         perm = torch.from_numpy(rng.permutation(len(x)))
         for i in range(0, len(x), cfg.batch_size):
             idx = perm[i : i + cfg.batch_size]
@@ -552,6 +570,15 @@ def _train_command(argv=None) -> int:
     ap.add_argument(
         "--ema-decay", type=float, default=TrainConfig.ema_decay, help="keep a moving average of the weights (0: off)"
     )
+    ap.add_argument(
+        "--weight-decay", type=float, default=TrainConfig.weight_decay, help="AdamW's decoupled weight decay (0: Adam)"
+    )
+    ap.add_argument(
+        "--input-noise",
+        type=float,
+        default=TrainConfig.input_noise,
+        help="Gaussian noise on training windows, std as a fraction of each input's scale",
+    )
     ap.add_argument("--seed", type=int, default=0, help="seed of the dataset and of the training")
     ap.add_argument("--distances", type=float, nargs="+", default=None, help="subset of D [m]")
     ap.add_argument("--duration", type=float, default=DatasetConfig.duration, help="recorded seconds per run")
@@ -600,6 +627,8 @@ def _train_command(argv=None) -> int:
         learning_rate=args.learning_rate,
         lr_decay=args.lr_decay,
         ema_decay=args.ema_decay,
+        weight_decay=args.weight_decay,
+        input_noise=args.input_noise,
         conv_activation=args.conv_activation,
         train_per_run=args.train_per_run,
         select_windows=args.select_windows,
