@@ -365,7 +365,7 @@ def test_weight_decay_shrinks_the_weights_and_is_validated(data):
     decayed, _ = wake_classifier.train_once(d, spec, replace(base, weight_decay=300.0), seed=11)
 
     def norm(net):
-        return float(sum((p**2).sum() for n, p in net.named_parameters() if "weight" in n))
+        return float(sum((p.detach() ** 2).sum() for n, p in net.named_parameters() if "weight" in n))
 
     assert norm(decayed) < 0.5 * norm(plain)
     for bad in (-1e-4, float("inf")):

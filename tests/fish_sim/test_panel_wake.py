@@ -120,12 +120,16 @@ def test_a_blob_stepped_deep_into_a_body_is_stepped_again_outside_and_others_are
 
 def test_obstacle_run_that_stepped_a_blob_through_the_nose_runs_on():
     # (b 6, d 1.0) of the obstacle training grid: at t = 5.025 s a blob swept round the foil's nose went
-    # 6.6 cm inside in one step (3 sub-steps sized at the step's start) and the run stopped.
+    # 6.6 cm inside in one step (3 sub-steps sized at the step's start) and the run stopped. The wake is
+    # chaotic: on another CPU the rounding leads that blob elsewhere (on some machines none is stepped
+    # again by 5.3 s), so what is asserted is what must hold on every machine: the run goes on, finite.
+    # The re-step itself is tested exactly by the test above.
     from fish_sim import scenario
 
     sc = scenario.get("obstacle")
     m = sc.build(sc.validate(dict(b=6.0, d=1.0)), 511595565)
     while m.time < 5.3:
-        m.step(0.0)
-    assert m.sim.flow.deep_restepped >= 1
+        m.step(0.0)  # a blob left deep inside the foil stops the run with an error
+    assert m.time >= 5.3
     assert np.all(np.isfinite(m.sim.states()[0].velocity))
+    assert np.all(np.isfinite(m.sim.flow.wake.positions))
