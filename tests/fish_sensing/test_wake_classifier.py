@@ -371,3 +371,28 @@ def test_weight_decay_shrinks_the_weights_and_is_validated(data):
     for bad in (-1e-4, float("inf")):
         with pytest.raises(ValueError, match="weight_decay"):
             TrainConfig(weight_decay=bad)
+
+
+@pytest.mark.parametrize("activation", wake_classifier.CONV_ACTIVATIONS)
+def test_the_numpy_forward_pass_agrees_with_torch(data, activation):
+    d = data["head_and_tail"]
+    torch.manual_seed(3)
+    net = WakeNet(wake_classifier.make_spec(d, "params", conv_activation=activation))
+    fast = wake_classifier.NumpyForward(net)
+    x = d.draw("test", 3, np.random.default_rng(2)).x
+    ref = wake_classifier.probabilities(net, x)
+    for i in range(len(x)):
+        for k, p in enumerate(fast.probabilities(x[i])):
+            np.testing.assert_allclose(p, ref[k][i], rtol=1e-5, atol=1e-7)
+    # the shipped classifier's predict (numpy) against its predict_batch (torch)
+    clf = WakeClassifier.load("head_and_tail")
+    w = np.random.default_rng(4).normal(scale=0.5, size=(2, clf.window)).astype(np.float32)
+    one, batch = clf.predict(w), clf.predict_batch(w[None])
+    for name in ("T", "A", "u_inf", "St"):
+        np.testing.assert_allclose(one.probabilities[name], batch[name][0], rtol=1e-5, atol=1e-7)
+    with pytest.raises(ValueError, match="shape"):
+        fast.probabilities(x[0][:, :-1])
+    bad = x[0].copy()
+    bad[1, 7] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        fast.probabilities(bad)

@@ -145,6 +145,65 @@ def probabilities(net: WakeNet, x: np.ndarray, batch: int = 4096) -> list[np.nda
     return [np.concatenate(o) if o else np.zeros((0, len(lab))) for o, lab in zip(outs, net.spec.labels)]
 
 
+class NumpyForward:
+    """WakeNet's forward pass in numpy for one window at a time: the fast path of WakeClassifier.predict.
+
+    A batch of one through torch costs a dispatch per operation (on a slow CPU about 1 ms per network);
+    the same arithmetic in numpy float32 is several times faster. WakeNet.forward is the reference;
+    test_the_numpy_forward_pass_agrees_with_torch checks they agree.
+    """
+
+    def __init__(self, net: WakeNet):
+        def arr(t):
+            return t.detach().cpu().numpy().astype(np.float32)
+
+        self.spec = net.spec
+        self.scale = arr(net.scale)[0]  # (n_inputs, 1)
+        self.branches = []
+        for branch in net.branches:
+            layers, n = [], net.spec.window
+            for m in branch.net:
+                if isinstance(m, nn.Conv1d):
+                    w, ks = arr(m.weight), m.kernel_size[0]
+                    # gather indices of the conv's input windows: cols[c, t, j] = z[c, t + j]
+                    idx = np.arange(n - ks + 1)[:, None] + np.arange(ks)[None, :]
+                    layers.append((w.reshape(len(w), -1), arr(m.bias)[:, None], idx))
+                    n = (n - ks + 1) // 2
+            self.branches.append(layers)
+        self.dense = [(arr(m.weight), arr(m.bias)) for m in net.dense if isinstance(m, nn.Linear)]
+        self.heads = [(arr(h.weight), arr(h.bias)) for h in net.heads]
+        self.relu_conv = net.spec.conv_activation == "relu"
+
+    def probabilities(self, window: np.ndarray) -> list[np.ndarray]:
+        """Softmax probabilities of each head for one window (n_inputs, window) [rad/s]."""
+        x = np.asarray(window, dtype=np.float32)
+        if x.shape != (len(self.spec.channels), self.spec.window):
+            raise ValueError(f"window must have shape {(len(self.spec.channels), self.spec.window)}, got {x.shape}")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("window contains non-finite values")
+        x = x / self.scale
+        feats = []
+        for i, convs in enumerate(self.branches):
+            z = x[i : i + 1]
+            for w, b, idx in convs:
+                cols = z[:, idx]  # (ch, L, ks)
+                z = w @ cols.transpose(0, 2, 1).reshape(-1, idx.shape[0]) + b  # cross-correlation, as torch
+                if self.relu_conv:
+                    z = np.maximum(z, 0.0)
+                n = z.shape[1] // 2
+                z = z[:, : 2 * n].reshape(len(z), n, 2).max(axis=2)  # MaxPool1d(2)
+            feats.append(z.ravel())
+        h = np.concatenate(feats)
+        for w, b in self.dense:
+            h = np.maximum(w @ h + b, 0.0)
+        out = []
+        for w, b in self.heads:
+            lg = w @ h + b
+            e = np.exp(lg - lg.max())
+            out.append(e / e.sum())
+        return out
+
+
 @torch.no_grad()
 def evaluate(net: WakeNet, windows: WindowSet) -> dict[str, float]:
     """Loss (eq. 4.4) and, per head, accuracy: the fraction of windows whose most probable label is right."""
@@ -412,6 +471,7 @@ class WakeClassifier:
         if (a.data_case, a.channels, a.window) != (b.data_case, b.channels, b.window):
             raise ValueError(f"the two networks disagree on data case, channels or window: {a} vs {b}")
         self.params_net, self.st_net = params_net, st_net
+        self._fast = (NumpyForward(params_net), NumpyForward(st_net))
         self.data_case, self.channels, self.window = a.data_case, a.channels, a.window
         self.sample_rate = a.sample_rate
         self.labels = dict(zip(a.heads + b.heads, a.labels + b.labels))
@@ -429,9 +489,11 @@ class WakeClassifier:
         return out
 
     def predict(self, window: np.ndarray) -> WakePrediction:
-        """One window (n_inputs, window) [rad/s]."""
-        p = self.predict_batch(np.asarray(window, dtype=np.float32)[None])
-        return WakePrediction(self.labels, {k: v[0] for k, v in p.items()})
+        """One window (n_inputs, window) [rad/s], through the numpy fast path (NumpyForward)."""
+        probs = {}
+        for fast in self._fast:
+            probs.update(zip(fast.spec.heads, fast.probabilities(window)))
+        return WakePrediction(self.labels, probs)
 
 
 # --- command line: train and ship ---------------------------------------------------------
