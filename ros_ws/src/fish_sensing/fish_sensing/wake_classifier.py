@@ -256,7 +256,7 @@ class TrainConfig:
     ema_decay: float = 0.0
     # Regularisation (0: off, as every network shipped before 2026-12-17): decoupled weight decay per
     # Adam step (AdamW), and Gaussian noise added to each training window, its std a fraction of each
-    # input's scale (NetSpec.scale), drawn from the training's seeded generator.
+    # input's scale (NetSpec.scale), from a generator seeded by the restart's seed.
     weight_decay: float = 0.0
     input_noise: float = 0.0
     conv_activation: str = "relu"  # NetSpec.conv_activation of the networks trained
