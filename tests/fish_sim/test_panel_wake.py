@@ -130,6 +130,5 @@ def test_obstacle_run_that_stepped_a_blob_through_the_nose_runs_on():
     m = sc.build(sc.validate(dict(b=6.0, d=1.0)), 511595565)
     while m.time < 5.3:
         m.step(0.0)  # a blob left deep inside the foil stops the run with an error
-    assert m.time >= 5.3
     assert np.all(np.isfinite(m.sim.states()[0].velocity))
     assert np.all(np.isfinite(m.sim.flow.wake.positions))

@@ -127,15 +127,19 @@ def _targets(spec: NetSpec, labels: np.ndarray) -> torch.Tensor:
     return torch.from_numpy(np.ascontiguousarray(labels[:, cols]))
 
 
-def probabilities(net: WakeNet, x: np.ndarray, batch: int = 4096) -> list[np.ndarray]:
-    """Softmax probabilities of each head for windows x (m, n_inputs, window) [rad/s]."""
+def _checked_windows(spec: NetSpec, x: np.ndarray) -> np.ndarray:
+    """x as float32 windows (m, n_inputs, window) for spec's network; ValueError naming what is wrong."""
     x = np.asarray(x, dtype=np.float32)
-    if x.ndim != 3 or x.shape[1:] != (len(net.spec.channels), net.spec.window):
-        raise ValueError(
-            f"windows must have shape (m, {len(net.spec.channels)}, {net.spec.window}), got {tuple(x.shape)}"
-        )
+    if x.ndim != 3 or x.shape[1:] != (len(spec.channels), spec.window):
+        raise ValueError(f"windows must have shape (m, {len(spec.channels)}, {spec.window}), got {tuple(x.shape)}")
     if not np.all(np.isfinite(x)):
         raise ValueError("windows contain non-finite values")
+    return x
+
+
+def probabilities(net: WakeNet, x: np.ndarray, batch: int = 4096) -> list[np.ndarray]:
+    """Softmax probabilities of each head for windows x (m, n_inputs, window) [rad/s]."""
+    x = _checked_windows(net.spec, x)
     # The network has no dropout or batch normalisation, so train/eval mode does not matter here.
     outs = [[] for _ in net.spec.heads]
     with torch.inference_mode():
@@ -176,12 +180,7 @@ class NumpyForward:
 
     def probabilities(self, window: np.ndarray) -> list[np.ndarray]:
         """Softmax probabilities of each head for one window (n_inputs, window) [rad/s]."""
-        x = np.asarray(window, dtype=np.float32)
-        if x.shape != (len(self.spec.channels), self.spec.window):
-            raise ValueError(f"window must have shape {(len(self.spec.channels), self.spec.window)}, got {x.shape}")
-        if not np.all(np.isfinite(x)):
-            raise ValueError("window contains non-finite values")
-        x = x / self.scale
+        x = _checked_windows(self.spec, np.asarray(window)[None])[0] / self.scale
         feats = []
         for i, convs in enumerate(self.branches):
             z = x[i : i + 1]
