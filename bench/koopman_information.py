@@ -11,6 +11,14 @@ Reported per coordinate, [m^2]: `feature_mse` {Z, rms, Z_rms} x {b, d, total}; `
 d over the test windows; `baseline_mse` (the training mean); `band_filled_fraction`, the share of
 test windows in which a phase band of §5.4.2 had no eigenvalue and the nearest was taken.
 If trees on Z stay far above the direct-mode bound (0.2 x baseline), no network on Z reaches it.
+
+Z is blind to scale by construction (unit-norm modes, no alpha): the window c * P has the Z of P
+for every c > 0. `time_cnn_mse` asks whether the time series holds b in any other form: the
+Time-CNN of §5.4.1 (`--cnn-runs` runs of §5.4.5 each, best by validation) trained and tested on
+  raw    the windows of S, as the shipped Time-CNN sees them
+  unit   each window divided by its rms over sensors and time: the one scale Z cannot see removed
+If `unit` loses b while `raw` keeps it, b reaches the lateral line only as that scale, and no
+estimator on Z can find it.
 Last line: one JSON object.
 
 Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/koopman_information.py
@@ -51,11 +59,38 @@ def features(windows: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
     return {"Z": z, "rms": rms, "Z_rms": np.hstack([z, rms])}, np.array(filled)
 
 
+def unit_windows(windows: np.ndarray) -> np.ndarray:
+    """Windows (k, n, L) [Pa] divided by their rms over sensors and time: Z's invariance, P -> P / |P|."""
+    rms = np.sqrt((windows**2).mean(axis=(1, 2), keepdims=True))
+    return windows / np.maximum(rms, 1e-12)
+
+
+def time_cnn_mse(train, val, test, runs: int, max_epochs: int, transform) -> dict[str, float]:
+    """Test MSE [m^2] of the best of `runs` Time-CNNs trained on transform(windows)."""
+    import torch
+
+    config = oe.TrainConfig(runs=runs, max_epochs=max_epochs)
+    xt, xv, xe = (transform(w.pressure).astype(np.float32) for w in (train, val, test))
+    n, length = xt.shape[1:]
+    best, best_net = np.inf, None
+    for run in range(runs):
+        net, loss, _ = oe.fit_run("time_cnn", xt, train.targets, xv, val.targets, n, length, 0, config, run)
+        print(f"  run {run}: validation {loss:.4f}", flush=True)
+        if loss < best:
+            best, best_net = loss, net
+    with torch.no_grad():
+        pred = best_net(torch.as_tensor(xe)).numpy()
+    err = ((pred - test.targets) ** 2).mean(axis=0)
+    return {"b": float(err[0]), "d": float(err[1]), "total": float(err.sum()), "validation": float(best)}
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_config_arguments(ap)
     ap.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
     ap.add_argument("--trees", type=int, default=200)
+    ap.add_argument("--cnn-runs", type=int, default=3, help="Time-CNN runs per input (0: skip)")
+    ap.add_argument("--cnn-max-epochs", type=int, default=250)
     args = ap.parse_args(argv)
     site = ROOT / "out" / "bench-site"
     if site.is_dir():
@@ -65,7 +100,8 @@ def main(argv=None) -> None:
     except ImportError as err:
         sys.exit(f"scikit-learn not importable ({err}); see requirements/bench.txt")
     t0 = time.perf_counter()
-    data = generate(config_from_arguments(args), processes=args.processes, splits=("train", "test"))
+    splits = ("train", "val", "test") if args.cnn_runs else ("train", "test")
+    data = generate(config_from_arguments(args), processes=args.processes, splits=splits)
     sampler = Sampler()
     train = sampler.sample(data.train, 3600, np.random.default_rng(0))
     test = oe.testing_windows(data, sampler)
@@ -77,9 +113,21 @@ def main(argv=None) -> None:
         err = ((model.fit(f_train[name], train.targets).predict(f_test[name]) - test.targets) ** 2).mean(axis=0)
         out[name] = {"b": float(err[0]), "d": float(err[1]), "total": float(err.sum())}
         print(f"{name:6s} b {err[0]:.3f} d {err[1]:.4f} total {err.sum():.3f} [m^2]", flush=True)
+    cnn = {}
+    if args.cnn_runs:
+        import torch
+
+        torch.set_num_threads(1)
+        val = sampler.sample(data.val, 400, np.random.default_rng(1))
+        for name, transform in (("raw", np.asarray), ("unit", unit_windows)):
+            print(f"time_cnn on {name} windows", flush=True)
+            cnn[name] = time_cnn_mse(train, val, test, args.cnn_runs, args.cnn_max_epochs, transform)
+            r = cnn[name]
+            print(f"time_cnn {name:5s} b {r['b']:.3f} d {r['d']:.4f} total {r['total']:.3f} [m^2]", flush=True)
     var = test.targets.var(axis=0)
     report = {
         "feature_mse": out,
+        "time_cnn_mse": cnn,
         "variance": {"b": float(var[0]), "d": float(var[1])},
         "baseline_mse": oe.baseline_mse(data, test),
         "band_filled_fraction": filled.mean(axis=0).tolist(),

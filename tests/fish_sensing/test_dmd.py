@@ -163,6 +163,17 @@ def test_feature_vector_of_ten_sensors_has_36_entries():
     np.testing.assert_allclose(dmd.surface_features(z), f)
 
 
+def test_the_feature_vector_is_blind_to_the_scale_of_the_window():
+    # Unit-norm modes and no amplitudes: c * P and P give one Z, while the scale of the
+    # fluctuation against the mean (a change of the data's shape) does change it.
+    z = noisy_oscillation() + 3.0
+    f = dmd.surface_features(z)
+    for c in (1e-3, 0.5, 7.0, 2e4):
+        np.testing.assert_allclose(dmd.surface_features(c * z), f, atol=1e-9)
+    mean = z.mean(axis=1, keepdims=True)
+    assert np.abs(dmd.surface_features(mean + 3.0 * (z - mean)) - f).max() > 1e-3
+
+
 def test_bad_snapshots_are_refused_with_a_reason():
     with pytest.raises(ValueError, match="2-D"):
         dmd.exact_dmd(np.ones(5))

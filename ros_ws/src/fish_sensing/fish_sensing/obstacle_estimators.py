@@ -364,7 +364,11 @@ class TrainResult:
     seconds: float = 0.0
 
 
-def _run_once(kind, xt, yt, xv, yv, n_sensors, length, library_size, config: TrainConfig, run: int, log):
+def fit_run(kind, xt, yt, xv, yv, n_sensors, length, library_size, config: TrainConfig, run: int, log=None):
+    """One training run of §5.4.5 on features xt, xv and targets yt, yv [m]: (net, L_min [m^2], curve).
+
+    Run `run` of config's seed starts from its own initial weights and batch order.
+    """
     torch.manual_seed(int(np.random.SeedSequence([config.seed, run, 17]).generate_state(1)[0]))
     net = EstimatorNet(kind, n_sensors, length, library_size)
     net.fit_scaling(kind, xt, yt)
@@ -417,7 +421,7 @@ def train(
         wv = sampler.sample(data.val, config.n_val, rng)
         xt, xv = batch_features(kind, wt.pressure, library), batch_features(kind, wv.pressure, library)
         lib_size = 0 if library is None else len(library)
-        net, best, curve = _run_once(
+        net, best, curve = fit_run(
             kind, xt, wt.targets, xv, wv.targets, n_sensors, sampler.length, lib_size, config, run, log
         )
         if result is None:
