@@ -3,13 +3,18 @@
 A network-free check of the direct-mode features: an extra-trees regressor (scikit-learn, a
 benchmark-only dependency from out/bench-site, see requirements/bench.txt) is fitted on the
 training windows of S (3600, seed 0) and scored on the testing windows of bench/koopman_eval.py
-(760, seed 5), for three feature sets:
+(760, seed 5), for these feature sets:
   Z      eq. 5.28 (unit-norm |phi_1..3|, |lambda_1..3|, angle lambda_1..3): what direct mode sees
   rms    the standard deviation of each sensor over the window: the amplitude, which Z drops
   Z_rms  both
-Reported per coordinate, [m^2]: `feature_mse` {Z, rms, Z_rms} x {b, d, total}; `variance` of b and
-d over the test windows; `baseline_mse` (the training mean); `band_filled_fraction`, the share of
-test windows in which a phase band of §5.4.2 had no eigenvalue and the nearest was taken.
+  mean   the window's time mean over the sensors divided by its norm, its largest entry positive:
+         the steady pressure distribution, scale-free, that phi_1 of a periodic flow would be
+  Z_mean Z and mean
+Reported per coordinate, [m^2]: `feature_mse` {Z, rms, Z_rms, mean, Z_mean} x {b, d, total};
+`variance` of b and d over the test windows; `baseline_mse` (the training mean);
+`band_filled_fraction`, the share of test windows in which a phase band of §5.4.2 had no eigenvalue
+and the nearest was taken; `phi1_mean_alignment`, the median and 10th/90th percentiles over the test
+windows of |<phi_1, mean>| (1: the zero-phase mode is the window's mean distribution).
 If trees on Z stay far above the direct-mode bound (0.2 x baseline), no network on Z reaches it.
 
 Z is blind to scale by construction (unit-norm modes, no alpha): the window c * P has the Z of P
@@ -47,16 +52,27 @@ except ImportError:  # no colcon overlay sourced: use the source tree
     from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, generate
 
 
-def features(windows: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    """The three feature sets (k, ...) of windows (k, n, L), and which bands were filled (k, 3)."""
-    z, filled = [], []
+def mean_shapes(windows: np.ndarray) -> np.ndarray:
+    """Time mean of windows (k, n, L) over the sensors, unit norm, largest entry positive: (k, n)."""
+    mean = windows.mean(axis=2)
+    mean = mean / np.maximum(np.linalg.norm(mean, axis=1, keepdims=True), 1e-300)
+    return mean * np.sign(mean[np.arange(len(mean)), np.abs(mean).argmax(axis=1)])[:, None]
+
+
+def features(windows: np.ndarray) -> tuple[dict[str, np.ndarray], np.ndarray, np.ndarray]:
+    """The feature sets (k, ...) of windows (k, n, L), which bands were filled (k, 3), |<phi_1, mean>| (k,)."""
+    z, filled, phi1 = [], [], []
     for w in windows:
         modes = dmd.sort_modes(dmd.exact_dmd(w))
         z.append(dmd.feature_vector(modes))
         filled.append(modes.filled)
+        phi1.append(modes.modes[:, 0])
     z = np.array(z)
     rms = windows.std(axis=2)
-    return {"Z": z, "rms": rms, "Z_rms": np.hstack([z, rms])}, np.array(filled)
+    mean = mean_shapes(windows)
+    alignment = np.abs(np.einsum("kn,kn->k", np.array(phi1).conj(), mean))
+    sets = {"Z": z, "rms": rms, "Z_rms": np.hstack([z, rms]), "mean": mean, "Z_mean": np.hstack([z, mean])}
+    return sets, np.array(filled), alignment
 
 
 def unit_windows(windows: np.ndarray) -> np.ndarray:
@@ -105,8 +121,8 @@ def main(argv=None) -> None:
     sampler = Sampler()
     train = sampler.sample(data.train, 3600, np.random.default_rng(0))
     test = oe.testing_windows(data, sampler)
-    f_train, _ = features(train.pressure)
-    f_test, filled = features(test.pressure)
+    f_train, _, _ = features(train.pressure)
+    f_test, filled, alignment = features(test.pressure)
     out = {}
     for name in f_train:
         model = ExtraTreesRegressor(args.trees, min_samples_leaf=3, n_jobs=1, random_state=0)
@@ -131,6 +147,10 @@ def main(argv=None) -> None:
         "variance": {"b": float(var[0]), "d": float(var[1])},
         "baseline_mse": oe.baseline_mse(data, test),
         "band_filled_fraction": filled.mean(axis=0).tolist(),
+        "phi1_mean_alignment": {
+            "median": float(np.median(alignment)),
+            "p10_p90": np.percentile(alignment, [10, 90]).tolist(),
+        },
         "seconds": round(time.perf_counter() - t0, 1),
     }
     print(json.dumps(report))
