@@ -1,6 +1,6 @@
 """How much of the obstacle's position the features of §5.4 hold (issue 9 diagnostics).
 
-A network-free check of the direct-mode features: an extra-trees regressor (scikit-learn, a
+A check of the direct-mode features without their network: an extra-trees regressor (scikit-learn, a
 benchmark-only dependency from out/bench-site, see requirements/bench.txt) is fitted on the
 training windows of S (3600, seed 0) and scored on the testing windows of bench/koopman_eval.py
 (760, seed 5), for these feature sets:
