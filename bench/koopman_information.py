@@ -38,6 +38,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch
 
 ROOT = Path(__file__).resolve().parents[1]
 try:
@@ -81,15 +82,12 @@ def unit_windows(windows: np.ndarray) -> np.ndarray:
     return windows / np.maximum(rms, 1e-12)
 
 
-def time_cnn_mse(train, val, test, runs: int, max_epochs: int, transform) -> dict[str, float]:
-    """Test MSE [m^2] of the best of `runs` Time-CNNs trained on transform(windows)."""
-    import torch
-
-    config = oe.TrainConfig(runs=runs, max_epochs=max_epochs)
+def time_cnn_mse(train, val, test, config: oe.TrainConfig, transform) -> dict[str, float]:
+    """Test MSE [m^2] of the best of config.runs Time-CNNs trained on transform(windows)."""
     xt, xv, xe = (transform(w.pressure).astype(np.float32) for w in (train, val, test))
     n, length = xt.shape[1:]
     best, best_net = np.inf, None
-    for run in range(runs):
+    for run in range(config.runs):
         net, loss, _ = oe.fit_run("time_cnn", xt, train.targets, xv, val.targets, n, length, 0, config, run)
         print(f"  run {run}: validation {loss:.4f}", flush=True)
         if loss < best:
@@ -107,7 +105,14 @@ def main(argv=None) -> None:
     ap.add_argument("--trees", type=int, default=200)
     ap.add_argument("--cnn-runs", type=int, default=3, help="Time-CNN runs per input (0: skip)")
     ap.add_argument("--cnn-max-epochs", type=int, default=250)
+    ap.add_argument("--cnn-min-epochs", type=int, default=oe.TrainConfig.min_epochs)
     args = ap.parse_args(argv)
+    try:
+        cnn_config = oe.TrainConfig(
+            runs=max(args.cnn_runs, 1), max_epochs=args.cnn_max_epochs, min_epochs=args.cnn_min_epochs
+        )
+    except ValueError as err:
+        ap.error(f"Time-CNN training: {err}")
     site = ROOT / "out" / "bench-site"
     if site.is_dir():
         sys.path.insert(0, str(site))
@@ -131,13 +136,11 @@ def main(argv=None) -> None:
         print(f"{name:6s} b {err[0]:.3f} d {err[1]:.4f} total {err.sum():.3f} [m^2]", flush=True)
     cnn = {}
     if args.cnn_runs:
-        import torch
-
         torch.set_num_threads(1)
         val = sampler.sample(data.val, 400, np.random.default_rng(1))
         for name, transform in (("raw", np.asarray), ("unit", unit_windows)):
             print(f"time_cnn on {name} windows", flush=True)
-            cnn[name] = time_cnn_mse(train, val, test, args.cnn_runs, args.cnn_max_epochs, transform)
+            cnn[name] = time_cnn_mse(train, val, test, cnn_config, transform)
             r = cnn[name]
             print(f"time_cnn {name:5s} b {r['b']:.3f} d {r['d']:.4f} total {r['total']:.3f} [m^2]", flush=True)
     var = test.targets.var(axis=0)
