@@ -1,0 +1,138 @@
+"""Body shapes as signed-distance functions in the body frame (x forward, y left; metres).
+
+``sdf(x, y)`` is negative inside, positive in the fluid, and its gradient is the outward normal near
+the surface, which is all BDIM needs (the kernels only look within a cell or two of the wall).
+``radius`` bounds the shape from the body-frame origin, so that a body is only measured in the box
+it can touch.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+
+
+def _positive(name: str, value: float) -> float:
+    v = float(value)
+    if not (math.isfinite(v) and v > 0.0):
+        raise ValueError(f"{name} must be a finite length > 0 [m], got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class Circle:
+    """A circle of ``radius`` [m] centred on the body-frame origin."""
+
+    radius: float
+
+    def __post_init__(self):
+        _positive("circle.radius", self.radius)
+
+    @property
+    def bound(self) -> float:
+        return self.radius
+
+    def sdf(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        return torch.sqrt(x * x + y * y) - self.radius
+
+
+@dataclass(frozen=True)
+class Rectangle:
+    """A ``width`` (along x) by ``height`` (along y) rectangle centred on the origin: plates and prisms."""
+
+    width: float
+    height: float
+
+    def __post_init__(self):
+        _positive("rectangle.width", self.width)
+        _positive("rectangle.height", self.height)
+
+    @property
+    def bound(self) -> float:
+        return 0.5 * math.hypot(self.width, self.height)
+
+    def sdf(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        qx = x.abs() - 0.5 * self.width
+        qy = y.abs() - 0.5 * self.height
+        outside = torch.sqrt(qx.clamp(min=0.0) ** 2 + qy.clamp(min=0.0) ** 2)
+        return outside + torch.maximum(qx, qy).clamp(max=0.0)
+
+
+@dataclass(frozen=True)
+class Ellipse:
+    """An ellipse of semi-axes ``a`` (x) and ``b`` (y) centred on the origin.
+
+    The distance is the first-order estimate k0 (k0 - 1) / k1 (k0 = |p / r|, k1 = |p / r²|), exact on
+    the surface and within a few per cent of the true distance over the kernel's band.
+    """
+
+    a: float
+    b: float
+
+    def __post_init__(self):
+        _positive("ellipse.a", self.a)
+        _positive("ellipse.b", self.b)
+
+    @property
+    def bound(self) -> float:
+        return max(self.a, self.b)
+
+    def sdf(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        k0 = torch.sqrt((x / self.a) ** 2 + (y / self.b) ** 2)
+        k1 = torch.sqrt((x / self.a**2) ** 2 + (y / self.b**2) ** 2).clamp(min=1e-12)
+        return k0 * (k0 - 1.0) / k1
+
+
+@dataclass(frozen=True)
+class Polygon:
+    """A closed polygon (vertices (N, 2) [m], either orientation): exact distance to its edges, signed by
+    the even-odd rule."""
+
+    vertices: np.ndarray
+    _a: np.ndarray = field(init=False, repr=False, compare=False)
+    _bound: float = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self):
+        v = np.asarray(self.vertices, dtype=float)
+        if v.ndim != 2 or v.shape[1] != 2 or len(v) < 3 or not np.all(np.isfinite(v)):
+            raise ValueError(f"polygon.vertices must be a finite (N >= 3, 2) array, got shape {v.shape}")
+        object.__setattr__(self, "_a", v)
+        object.__setattr__(self, "_bound", float(np.hypot(v[:, 0], v[:, 1]).max()))
+
+    @property
+    def bound(self) -> float:
+        return self._bound
+
+    def sdf(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
+        a = torch.as_tensor(self._a, dtype=x.dtype, device=x.device)
+        b = torch.roll(a, -1, 0)
+        px, py = x.reshape(-1, 1), y.reshape(-1, 1)
+        ex, ey = (b[:, 0] - a[:, 0]), (b[:, 1] - a[:, 1])
+        wx, wy = px - a[:, 0], py - a[:, 1]
+        t = ((wx * ex + wy * ey) / (ex * ex + ey * ey)).clamp(0.0, 1.0)
+        dist2 = (wx - t * ex) ** 2 + (wy - t * ey) ** 2
+        d = torch.sqrt(dist2.min(dim=1).values)
+        # even-odd crossing test along +x
+        cond = (a[:, 1] > py) != (b[:, 1] > py)
+        xcross = a[:, 0] + (py - a[:, 1]) * ex / torch.where(ey == 0, torch.ones_like(ey), ey)
+        inside = ((cond & (px < xcross)).sum(dim=1) % 2) == 1
+        return torch.where(inside, -d, d).reshape(x.shape)
+
+
+def naca4(code: str = "0018", chord: float = 1.0, n_points: int = 161, leading_edge_at_origin: bool = False) -> Polygon:
+    """A NACA 4-digit section (the panel package's outline) as a polygon, leading edge towards +x.
+
+    Its origin is the area centroid, or the leading edge when ``leading_edge_at_origin`` (the pivot of
+    the §5.2 foil).
+    """
+    from fish_sim.physics.panel.geometry import leading_edge
+    from fish_sim.physics.panel.geometry import naca4 as panel_naca4
+
+    outline = panel_naca4(code, chord, n_points)
+    v = np.asarray(outline.vertices, dtype=float)
+    if leading_edge_at_origin:
+        v = v - np.asarray(leading_edge(outline), dtype=float)
+    return Polygon(v)

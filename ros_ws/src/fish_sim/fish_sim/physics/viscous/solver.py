@@ -1,0 +1,380 @@
+"""2D incompressible Navier-Stokes with immersed moving bodies (BDIM), one predictor-corrector step at a time.
+
+The step (Weymouth & Yue 2011, as WaterLily.jl and Lily Pad organise it), with r(u) the limited-QUICK
+convection plus central diffusion of convection.py and B the BDIM blend of bdim.py:
+
+    predictor:  u*  = B(u⁰ + Δt r(u⁰)),              u'  = u*  - Δt ∇p'/ρ  with ∇·(μ0 ∇p') = ρ ∇·u*/Δt
+    corrector:  u** = (u' + B(u⁰ + Δt r(u'))) / 2,   u¹  = u** - (Δt/2) ∇p/ρ  likewise
+
+(Heun's method: second order in time), the Poisson equations solved by the multigrid of multigrid.py to
+a max-norm residual tolerance, and the next Δt from the CFL condition Δt = CFL Δx / (max outflux + 5ν/Δx).
+
+Fluid-body coupling.  A body on a spring moves with the fluid inside the step: the predictor places it
+at t + Δt from the last step's load; the corrector re-solves its equation of motion with the load of the
+predictor's fluid (p', u'), re-measures it and redoes the corrector's fluid; ``sub_iterations`` > 1
+repeats that.  Each of these solves carries an estimated added mass m_a on both sides of the body's
+equation (motion.py), which turns the partitioned iteration's contraction factor from m_a,true / m (the
+explicit coupling, unstable for mass ratios below about one) into |m_a - m_a,true| / (m + m_a): stable at
+m* = 1 and for the unit-density foil of §5.2.
+
+Units are SI; pressure is in Pa relative to the domain's mean (the Neumann problem fixes no level).
+A step that produces a non-finite field, a blow-up, or a Poisson solve that does not converge raises
+:class:`SimulationDiverged` with what and when.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import torch
+
+from fish_sim.physics.panel.errors import SimulationDiverged
+
+from . import bdim
+from .body import Body, Footprint, integrate_load
+from .boundaries import Boundaries, Inflow, VelocityBC, inflow_profile
+from .convection import momentum_rhs
+from .grid import G, Grid
+from .motion import Kinematics, Load
+from .multigrid import MultigridPoisson, PoissonStats
+from .sampling import cell_centred, interpolate, vorticity
+
+
+@dataclass(frozen=True)
+class FluidParams:
+    """Fluid and numerics: viscosity ``nu`` [m²/s], ``density`` [kg/m³], the CFL number, the BDIM kernel
+    half-width ``eps`` [cells], the Poisson tolerance relative to the reference speed (the max-norm of
+    Δx ∇·u after a step over U), its V-cycle limit and smoother, and the coupling's sub-iterations."""
+
+    nu: float
+    density: float = 1000.0
+    cfl: float = 0.8
+    eps: float = 1.0
+    poisson_tol: float = 2e-5
+    max_cycles: int = 40
+    smoother: str = "gauss_seidel"
+    sub_iterations: int = 1
+    reference_speed: float | None = None
+    max_dt: float | None = None
+
+    def __post_init__(self):
+        def bad(name, cond):
+            if not cond:
+                raise ValueError(f"fluid.{name} is out of range: got {getattr(self, name)!r}")
+        bad("nu", isinstance(self.nu, (int, float)) and math.isfinite(self.nu) and self.nu > 0)
+        bad("density", math.isfinite(self.density) and self.density > 0)
+        bad("cfl", math.isfinite(self.cfl) and 0 < self.cfl <= 1.0)
+        bad("eps", math.isfinite(self.eps) and 0.5 <= self.eps <= 3.0)
+        bad("poisson_tol", math.isfinite(self.poisson_tol) and 0 < self.poisson_tol < 1)
+        bad("max_cycles", isinstance(self.max_cycles, int) and self.max_cycles >= 1)
+        bad("smoother", self.smoother in ("gauss_seidel", "jacobi"))
+        bad("sub_iterations", isinstance(self.sub_iterations, int) and 1 <= self.sub_iterations <= 20)
+        bad("reference_speed", self.reference_speed is None or (math.isfinite(self.reference_speed)
+                                                                  and self.reference_speed > 0))
+        bad("max_dt", self.max_dt is None or (math.isfinite(self.max_dt) and self.max_dt > 0))
+
+
+@dataclass
+class StepStats:
+    """What the last step did: its Δt [s], the Poisson solves' statistics, the fluid-body iterations."""
+
+    dt: float = 0.0
+    poisson: list[PoissonStats] = field(default_factory=list)
+
+
+class ViscousFlow:
+    """The fluid of a rectangular domain with immersed bodies.
+
+    ``initial``: None (the inflow profile everywhere, or rest), a pair of numbers (u, v) [m/s], or a callable
+    ``(x, y) -> (u, v)`` of coordinate tensors.
+    """
+
+    def __init__(self, grid: Grid, boundaries: Boundaries, fluid: FluidParams, bodies=(), initial=None):
+        if not isinstance(grid, Grid):
+            raise ValueError(f"grid must be a Grid, got {grid!r}")
+        if not isinstance(boundaries, Boundaries):
+            raise ValueError(f"boundaries must be a Boundaries, got {boundaries!r}")
+        if not isinstance(fluid, FluidParams):
+            raise ValueError(f"fluid must be FluidParams, got {fluid!r}")
+        self.grid, self.bcs, self.fluid = grid, boundaries, fluid
+        self.bodies: list[Body] = list(bodies)
+        for b in self.bodies:
+            if not isinstance(b, Body):
+                raise ValueError(f"bodies must be Body objects, got {b!r}")
+            b.check_inside(grid)
+        self.bc = VelocityBC(grid, boundaries)
+        self.u_ref = fluid.reference_speed or boundaries.reference_speed()
+        self.time = 0.0
+        self.steps = 0
+        self.stats = StepStats()
+        self.u, self.v = grid.zeros(), grid.zeros()
+        self.p = grid.zeros()
+        self._set_initial(initial)
+        self.bc.apply(self.u, self.v)
+        # BDIM moments of every face (fluid everywhere until the bodies are measured)
+        self.m0u, self.m0v = grid.zeros() + 1.0, grid.zeros() + 1.0
+        self.m1xu, self.m1yu, self.m1xv, self.m1yv = (grid.zeros() for _ in range(4))
+        self.vbu, self.vbv = grid.zeros(), grid.zeros()
+        self.poisson: MultigridPoisson | None = None
+        self._measure([b.kin for b in self.bodies])
+        self.dt_next = self.stable_dt()
+
+    # ---- set-up -----------------------------------------------------------------------------------
+    def _set_initial(self, initial):
+        g = self.grid
+        xu, yu = g.axes("u")
+        xv, yv = g.axes("v")
+        Xu, Yu = torch.meshgrid(xu, yu, indexing="ij")
+        Xv, Yv = torch.meshgrid(xv, yv, indexing="ij")
+        if initial is None:
+            if isinstance(self.bcs.left, Inflow):
+                self.u[:] = inflow_profile(g, self.bcs.left).view(1, -1)
+        elif callable(initial):
+            self.u[:] = torch.as_tensor(initial(Xu, Yu)[0], dtype=g.dtype, device=g.device)
+            self.v[:] = torch.as_tensor(initial(Xv, Yv)[1], dtype=g.dtype, device=g.device)
+        else:
+            u0, v0 = initial
+            self.u.fill_(float(u0))
+            self.v.fill_(float(v0))
+        if not (torch.isfinite(self.u).all() and torch.isfinite(self.v).all()):
+            raise ValueError("initial velocity must be finite")
+
+    def _measure(self, kins: list[Kinematics]) -> None:
+        """Imprint every body at ``kins`` on the BDIM fields; rebuild the Poisson levels."""
+        g, eps = self.grid, self.fluid.eps
+        for a in (self.m0u, self.m0v):
+            a.fill_(1.0)
+        for a in (self.m1xu, self.m1yu, self.m1xv, self.m1yv, self.vbu, self.vbv):
+            a.zero_()
+        du = torch.full(g.shape, float("inf"), dtype=g.dtype, device=g.device)
+        dv = du.clone()
+        for body, kin in zip(self.bodies, kins):
+            fp = body.measure(g, kin, eps)
+            body.footprint = fp
+            bi, bj = fp.box
+            for d_new, d_all, n_x, n_y, vel, m0, m1x, m1y, vb in (
+                (fp.d_u, du, fp.nx_u, fp.ny_u, fp.vel_u, self.m0u, self.m1xu, self.m1yu, self.vbu),
+                (fp.d_v, dv, fp.nx_v, fp.ny_v, fp.vel_v, self.m0v, self.m1xv, self.m1yv, self.vbv),
+            ):
+                closer = d_new < d_all[bi, bj]
+                d_all[bi, bj] = torch.where(closer, d_new, d_all[bi, bj])
+                m1 = bdim.mu1(d_new, eps)
+                m0[bi, bj] = torch.where(closer, bdim.mu0(d_new, eps), m0[bi, bj])
+                m1x[bi, bj] = torch.where(closer, m1 * n_x, m1x[bi, bj])
+                m1y[bi, bj] = torch.where(closer, m1 * n_y, m1y[bi, bj])
+                vb[bi, bj] = torch.where(closer, vel, vb[bi, bj])
+        lx, ly = self._poisson_coefficients()
+        if self.poisson is None:
+            self.poisson = MultigridPoisson(lx, ly, (self.bcs.periodic_x, self.bcs.periodic_y),
+                                            tol=self.fluid.poisson_tol * self.u_ref,
+                                            max_cycles=self.fluid.max_cycles, smoother=self.fluid.smoother)
+        else:
+            self.poisson.update(lx, ly)
+
+    def _poisson_coefficients(self):
+        """μ0 of the faces with one ghost layer: lx[i, j] on the lower x-face of cell (i, j) of that layout,
+        zero outside the interior's faces and on the non-periodic sides (homogeneous Neumann)."""
+        nx, ny = self.grid.nx, self.grid.ny
+        lx = torch.zeros(nx + 2, ny + 2, dtype=self.grid.dtype, device=self.grid.device)
+        ly = torch.zeros_like(lx)
+        lx[1:nx + 2, 1:ny + 1] = self.m0u[G:nx + G + 1, G:ny + G]
+        ly[1:nx + 1, 1:ny + 2] = self.m0v[G:nx + G, G:ny + G + 1]
+        if not self.bcs.periodic_x:
+            lx[1], lx[nx + 1] = 0.0, 0.0
+        if not self.bcs.periodic_y:
+            ly[:, 1], ly[:, ny + 1] = 0.0, 0.0
+        self.lu = torch.zeros_like(self.m0u)
+        self.lv = torch.zeros_like(self.m0v)
+        self.lu[1:nx + 3, 1:ny + 3] = lx
+        self.lv[1:nx + 3, 1:ny + 3] = ly
+        return lx, ly
+
+    # ---- the step ---------------------------------------------------------------------------------
+    def stable_dt(self) -> float:
+        """Δt from the CFL condition on the current velocity [s]."""
+        g, nx, ny = self.grid, self.grid.nx, self.grid.ny
+        u, v = self.u, self.v
+        out = (u[G + 1:nx + G + 1, G:ny + G].clamp(min=0) - u[G:nx + G, G:ny + G].clamp(max=0)
+               + v[G:nx + G, G + 1:ny + G + 1].clamp(min=0) - v[G:nx + G, G:ny + G].clamp(max=0))
+        rate = float(out.max()) + 5.0 * self.fluid.nu / g.dx
+        for b in self.bodies:  # a moving body's own speed bounds the step too
+            u_b, v_b, w_b = b.kin.velocity
+            rate = max(rate, (abs(u_b) + abs(v_b) + abs(w_b) * b.shape.bound) + 5.0 * self.fluid.nu / g.dx)
+        dt = self.fluid.cfl * g.dx / rate
+        return min(dt, self.fluid.max_dt) if self.fluid.max_dt else dt
+
+    def _rhs(self, u, v):
+        return momentum_rhs(u, v, self.fluid.nu, self.grid.dx, self.grid.nx, self.grid.ny)
+
+    def _blend(self, fu, fv):
+        if not self.bodies:
+            return fu, fv
+        return (bdim.blend(fu, self.m0u, self.m1xu, self.m1yu, self.vbu),
+                bdim.blend(fv, self.m0v, self.m1xv, self.m1yv, self.vbv))
+
+    def _project(self, u, v, dt):
+        """Make (u, v) divergence-free in place; the pressure of the solve [Pa] into self.p."""
+        g, nx, ny = self.grid, self.grid.nx, self.grid.ny
+        rho, dx = self.fluid.density, g.dx
+        ii, jj = slice(G, nx + G), slice(G, ny + G)
+        b = (u[G + 1:nx + G + 1, jj] - u[ii, jj]) + (v[ii, G + 1:ny + G + 1] - v[ii, jj])
+        phi = self.p[ii, jj] * (dt / (rho * dx))  # warm start from the last pressure
+        stats = self.poisson.solve(phi, b)
+        self.stats.poisson.append(stats)
+        top = self.poisson.levels[0]
+        x = top.x
+        top.fill_ghosts(x)
+        # faces G .. n+G of each direction, between cells i-1 and i; x has one ghost layer
+        u[G:nx + G + 1, jj] -= self.lu[G:nx + G + 1, jj] * (x[1:nx + 2, 1:ny + 1] - x[0:nx + 1, 1:ny + 1])
+        v[ii, G:ny + G + 1] -= self.lv[ii, G:ny + G + 1] * (x[1:nx + 1, 1:ny + 2] - x[1:nx + 1, 0:ny + 1])
+        self.p[ii, jj] = x[1:nx + 1, 1:ny + 1] * (rho * dx / dt)
+        self._fill_pressure_ghosts()
+        if not stats.converged and not (stats.residual <= 50.0 * self.poisson.tol):
+            raise SimulationDiverged(
+                f"the pressure Poisson solve did not converge at t = {self.time:.6g} s (step {self.steps}): "
+                f"max residual {stats.residual:.3g} after {stats.cycles} V-cycles, tolerance {self.poisson.tol:.3g}")
+
+    def _fill_pressure_ghosts(self):
+        p, nx, ny = self.p, self.grid.nx, self.grid.ny
+        if self.bcs.periodic_x:
+            p[:G] = p[nx:nx + G]
+            p[nx + G:] = p[G:2 * G]
+        else:
+            p[:G] = p[G:G + 1]
+            p[nx + G:] = p[nx + G - 1:nx + G]
+        if self.bcs.periodic_y:
+            p[:, :G] = p[:, ny:ny + G]
+            p[:, ny + G:] = p[:, G:2 * G]
+        else:
+            p[:, :G] = p[:, G:G + 1]
+            p[:, ny + G:] = p[:, ny + G - 1:ny + G]
+
+    def _loads(self, u, v) -> list[Load]:
+        f = self.fluid
+        return [integrate_load(b.footprint, self.p, u, v, self.grid.dx, f.nu, f.density, f.eps) for b in self.bodies]
+
+    def step(self, dt: float | None = None) -> float:
+        """Advance one step of ``dt`` [s] (default: the CFL step); returns the Δt taken."""
+        limit = self.stable_dt()
+        if dt is None:
+            dt = min(self.dt_next, limit)
+        else:
+            if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+                raise ValueError(f"dt must be a finite time > 0 [s], got {dt!r}")
+            if dt > limit * (1.0 + 1e-9) / self.fluid.cfl:
+                raise ValueError(f"dt = {dt:.4g} s is unstable here: the CFL limit is {limit / self.fluid.cfl:.4g} s "
+                                 f"(CFL 1; the solver's own step at CFL {self.fluid.cfl:g} is {limit:.4g} s)")
+        self.stats = StepStats(dt=dt)
+        t = self.time
+        moving = [b.moving for b in self.bodies]
+        coupled = any(b.motion.coupled for b in self.bodies)
+        u0, v0 = self.u.clone(), self.v.clone()
+        # predictor
+        ru, rv = self._rhs(u0, v0)
+        if any(moving):
+            self._measure([b.motion.predict(t, dt, b.load) if m else b.kin for b, m in zip(self.bodies, moving)])
+        us, vs = self._blend(u0 + dt * ru, v0 + dt * rv)
+        self.bc.apply(us, vs)
+        if self.bcs.has_outflow:
+            self.bc.convect_exit(us, u0, u0, dt, 1.0)
+        self._project(us, vs, dt)
+        self.bc.apply(us, vs)
+        # corrector
+        ru, rv = self._rhs(us, vs)
+        passes = self.fluid.sub_iterations if coupled else 1
+        loads = self._loads(us, vs) if coupled else None
+        for k in range(passes):
+            if coupled:
+                kins = [b.motion.correct(t, dt, ld) if b.motion.coupled else b.footprint.kin
+                        for b, ld in zip(self.bodies, loads)]
+                self._measure(kins)
+            fu, fv = self._blend(u0 + dt * ru, v0 + dt * rv)
+            u1, v1 = 0.5 * (us + fu), 0.5 * (vs + fv)
+            self.bc.apply(u1, v1)
+            if self.bcs.has_outflow:
+                u1[self.grid.nx + G] = us[self.grid.nx + G]
+                self.bc.convect_exit(u1, u0, us, dt, 0.5)
+            self._project(u1, v1, 0.5 * dt)
+            self.bc.apply(u1, v1)
+            if coupled and k + 1 < passes:
+                loads = self._loads(u1, v1)
+        self.u, self.v = u1, v1
+        for b in self.bodies:
+            b.motion.accept()
+            b.kin = b.footprint.kin
+        for b, ld in zip(self.bodies, self._loads(self.u, self.v)):
+            b.load = ld
+        self.time = t + dt
+        self.steps += 1
+        self._check()
+        self.dt_next = self.stable_dt()
+        return dt
+
+    def _check(self):
+        peak = float(torch.maximum(self.u.abs().max(), self.v.abs().max()))
+        if not math.isfinite(peak) or not bool(torch.isfinite(self.p).all()):
+            raise SimulationDiverged(f"the velocity or pressure field became non-finite at t = {self.time:.6g} s "
+                                     f"(step {self.steps})")
+        if peak > 1e3 * self.u_ref:
+            raise SimulationDiverged(f"the flow blew up at t = {self.time:.6g} s (step {self.steps}): max |u| "
+                                     f"{peak:.3g} m/s against a reference speed of {self.u_ref:.3g} m/s")
+        for b in self.bodies:
+            if not all(math.isfinite(c) for c in (*b.kin.pose, *b.kin.velocity)):
+                raise SimulationDiverged(f"body {b.name!r} reached a non-finite state at t = {self.time:.6g} s")
+
+    def advance(self, duration: float) -> int:
+        """Step until ``duration`` [s] more has passed (the last step shortened to land on it); returns steps."""
+        end = self.time + duration
+        n = 0
+        while self.time < end - 1e-12 * max(1.0, abs(end)):
+            self.step(min(self.dt_next, end - self.time) if self.dt_next > end - self.time else None)
+            n += 1
+        return n
+
+    # ---- what the fluid tells ----------------------------------------------------------------------
+    def divergence(self) -> torch.Tensor:
+        """∇·u [1/s] of the interior cells (nx, ny), zero in cells closed by a body."""
+        nx, ny, dx = self.grid.nx, self.grid.ny, self.grid.dx
+        ii, jj = slice(G, nx + G), slice(G, ny + G)
+        d = (self.u[G + 1:nx + G + 1, jj] - self.u[ii, jj] + self.v[ii, G + 1:ny + G + 1] - self.v[ii, jj]) / dx
+        return d * self.poisson.levels[0].fluid
+
+    def pressure_at(self, x, y) -> torch.Tensor:
+        """Pressure [Pa] at world points by bilinear interpolation of the cell values."""
+        return interpolate(self.p, self.grid, x, y, "cell")
+
+    def velocity_at(self, x, y):
+        """(u, v) [m/s] at world points."""
+        return interpolate(self.u, self.grid, x, y, "u"), interpolate(self.v, self.grid, x, y, "v")
+
+    def vorticity_at(self, x, y) -> torch.Tensor:
+        """ω [1/s] at world points."""
+        return interpolate(vorticity(self.u, self.v, self.grid.dx), self.grid, x, y, "corner")
+
+    def vorticity(self) -> torch.Tensor:
+        """ω [1/s] at the corners of the interior cells, shape (nx, ny)."""
+        w = vorticity(self.u, self.v, self.grid.dx)
+        return w[G:self.grid.nx + G, G:self.grid.ny + G]
+
+    def cell_velocity(self):
+        return cell_centred(self.u, self.v, self.grid)
+
+    def surface_pressure(self, body: Body | int, points_body, offset_cells: float = 1.5) -> torch.Tensor:
+        """Pressure [Pa] at body-frame points (P, 2) of a body: each point is carried along the outward normal
+        to ``offset_cells`` cells off the wall and the fluid's pressure interpolated there (the lateral line)."""
+        b = self.bodies[body] if isinstance(body, int) else body
+        dx = self.grid.dx
+        w = body_points = b.to_world(points_body)
+        x, y = w[:, 0], w[:, 1]
+        h = 0.25 * dx
+        d = b.sdf(x, y)
+        gx = (b.sdf(x + h, y) - b.sdf(x - h, y)) / (2 * h)
+        gy = (b.sdf(x, y + h) - b.sdf(x, y - h)) / (2 * h)
+        n = torch.sqrt(gx * gx + gy * gy).clamp(min=1e-12)
+        step = offset_cells * dx - d
+        del body_points
+        return self.pressure_at(x + gx / n * step, y + gy / n * step)
+
+    def footprint(self, body: int) -> Footprint:
+        return self.bodies[body].footprint
