@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import torch
 
-from .bdim import kernel, mu0, mu1
+from .bdim import kernel
 from .grid import G, Grid
 from .motion import Fixed, Kinematics, Load, Motion
 
@@ -135,8 +135,11 @@ def integrate_load(fp: Footprint, p: torch.Tensor, u: torch.Tensor, v: torch.Ten
                    density: float, eps: float) -> Load:
     """Pressure and viscous force and moment on a body from the fields around it (kernel-weighted).
 
-    F = Σ_cells (-p n + τ·n) K(d/ε) Δx/ε with τ = ρν (∇u + ∇uᵀ) at the cell centres and K the BDIM
-    kernel: a surface integral smeared over the kernel's band.  Moment about the body-frame origin.
+    F = Σ_cells (-p n + 2 τ·n) K(d/ε) Δx/ε with τ = ρν (∇u + ∇uᵀ) at the cell centres and K the BDIM
+    kernel: a surface integral smeared over the kernel's band.  The factor 2 on the shear: across the
+    band BDIM's velocity is u = μ0 u_f + μ1 ∂u_f/∂n with u_f ≈ γ d the fluid's profile, whose gradient
+    γ (μ0 + d μ0' - d K) has the kernel-weighted mean γ/2 (μ0 - 1/2, d K and d K² are odd in d), so the
+    smeared integral of τ alone sees half the wall shear.  Moment about the body-frame origin.
     """
     bi, bj = fp.box
     wgt = kernel(fp.d_c / eps) * (dx / eps)
@@ -149,6 +152,7 @@ def integrate_load(fp: Footprint, p: torch.Tensor, u: torch.Tensor, v: torch.Ten
     dudy = (uc[1:-1, 2:] - uc[1:-1, :-2]) / (2 * dx)
     dvdx = (vc[2:, 1:-1] - vc[:-2, 1:-1]) / (2 * dx)
     mu = density * nu
+    mu = 2.0 * mu  # the band sees half the wall shear (docstring)
     txx, tyy, txy = 2 * mu * dudx, 2 * mu * dvdy, mu * (dudy + dvdx)
     fx_ = (-pc * fp.nx_c + txx * fp.nx_c + txy * fp.ny_c) * wgt
     fy_ = (-pc * fp.ny_c + txy * fp.nx_c + tyy * fp.ny_c) * wgt

@@ -131,7 +131,6 @@ def pitch(amplitude: float, omega: float, pivot=(0.0, 0.0), theta0: float = 0.0,
         return (pivot[0] - (c * pivot_body[0] - s * pivot_body[1]), pivot[1] - (s * pivot_body[0] + c * pivot_body[1]), th)
 
     def vel(t):
-        th = theta0 + amplitude * math.sin(omega * t + phase)
         w = amplitude * omega * math.cos(omega * t + phase)
         x, y, _ = law(t)
         return (-w * (y - pivot[1]), w * (x - pivot[0]), w)

@@ -18,6 +18,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import torch
+import torch.nn.functional as F
+
+from .kernels import kernels, wrap
 
 MIN_LEVELS = 3
 MAX_COARSE_CELLS = 4096
@@ -54,82 +57,31 @@ def check_coarsenable(nx: int, ny: int) -> int:
 
 
 class Level:
-    """One grid level: the four face coefficients of every cell, its diagonal and work arrays."""
+    """One grid level: face coefficients (one ghost layer), the diagonal's inverse and colour masks."""
 
-    def __init__(self, lx: torch.Tensor, ly: torch.Tensor, periodic: tuple[bool, bool]):
-        # lx, ly: face coefficients with one ghost layer, lx[i, j] on the lower x-face of cell (i, j)
+    def __init__(self, lx: torch.Tensor, ly: torch.Tensor):
+        # lx[i, j] on the lower x-face of cell (i, j); ly likewise in y
         self.n, self.m = lx.shape[0] - 2, lx.shape[1] - 2
-        self.periodic = periodic
         self.lx, self.ly = lx, ly
         n, m = self.n, self.m
-        self.le = lx[2:n + 2, 1:m + 1].contiguous()
-        self.lw = lx[1:n + 1, 1:m + 1].contiguous()
-        self.ln = ly[1:n + 1, 2:m + 2].contiguous()
-        self.ls = ly[1:n + 1, 1:m + 1].contiguous()
-        d = -(self.le + self.lw + self.ln + self.ls)
+        d = -(lx[2:n + 2, 1:m + 1] + lx[1:n + 1, 1:m + 1] + ly[1:n + 1, 2:m + 2] + ly[1:n + 1, 1:m + 1])
         open_ = d.abs() > 1e-6
         self.fluid = open_.to(d.dtype)
         self.inv_d = torch.where(open_, 1.0 / torch.where(open_, d, torch.ones_like(d)), torch.zeros_like(d))
-        self.d = d
         self.n_fluid = float(self.fluid.sum().item())
         ii = torch.arange(n, device=d.device).view(-1, 1)
         jj = torch.arange(m, device=d.device).view(1, -1)
         red = ((ii + jj) % 2 == 0).to(d.dtype)
         self.w_red = self.inv_d * red
         self.w_black = self.inv_d * (1.0 - red)
+        self.w_jacobi = 0.8 * self.inv_d  # ω = 4/5, the 5-point stencil's best smoothing weight
         self.x = torch.zeros(n + 2, m + 2, dtype=d.dtype, device=d.device)
         self.b = torch.zeros(n, m, dtype=d.dtype, device=d.device)
 
-    def fill_ghosts(self, x: torch.Tensor) -> None:
-        if self.periodic[0]:
-            x[0] = x[self.n]
-            x[self.n + 1] = x[1]
-        if self.periodic[1]:
-            x[:, 0] = x[:, self.m]
-            x[:, self.m + 1] = x[:, 1]
-
-    def apply(self, x: torch.Tensor) -> torch.Tensor:
-        """A x on the interior (x with ghosts)."""
-        self.fill_ghosts(x)
-        c = x[1:-1, 1:-1]
-        return (self.le * x[2:, 1:-1] + self.lw * x[:-2, 1:-1] + self.ln * x[1:-1, 2:] + self.ls * x[1:-1, :-2]
-                + self.d * c)
-
-    def residual(self, x: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
-        return (b - self.apply(x)) * self.fluid
-
-    def smooth(self, x: torch.Tensor, b: torch.Tensor, sweeps: int, method: str) -> None:
-        xi = x[1:-1, 1:-1]
-        for _ in range(sweeps):
-            if method == "gauss_seidel":
-                xi += self.w_red * (b - self.apply(x))
-                xi += self.w_black * (b - self.apply(x))
-            else:  # damped Jacobi, ω = 4/5 (the 5-point stencil's best smoothing weight)
-                xi += 0.8 * self.inv_d * (b - self.apply(x))
-
-    def conjugate_gradient(self, x: torch.Tensor, b: torch.Tensor, iterations: int) -> None:
-        """Jacobi-preconditioned CG on this level (the coarsest), from x, at most ``iterations`` steps."""
-        xi = x[1:-1, 1:-1]
-        r = self.residual(x, b)
-        z = r * self.inv_d
-        p = torch.zeros_like(x)
-        p[1:-1, 1:-1] = z
-        rho = float((r * z).sum())
-        scale = float(b.abs().sum()) + 1e-30
-        for _ in range(iterations):
-            if abs(rho) < 1e-24 * scale * scale:
-                break
-            q = self.apply(p) * self.fluid
-            pq = float((p[1:-1, 1:-1] * q).sum())
-            if pq == 0.0:
-                break
-            alpha = rho / pq
-            xi += alpha * p[1:-1, 1:-1]
-            r -= alpha * q
-            z = r * self.inv_d
-            rho_new = float((r * z).sum())
-            p[1:-1, 1:-1] = z + (rho_new / rho) * p[1:-1, 1:-1]
-            rho = rho_new
+    @property
+    def tensors(self) -> tuple:
+        return (self.lx, self.ly, self.fluid, self.w_red, self.w_black, self.w_jacobi, self.inv_d,
+                max(self.n_fluid, 1.0))
 
 
 def restrict_coefficients(lx: torch.Tensor, ly: torch.Tensor):
@@ -143,27 +95,17 @@ def restrict_coefficients(lx: torch.Tensor, ly: torch.Tensor):
     return clx, cly
 
 
-def restrict(r: torch.Tensor) -> torch.Tensor:
-    """Sum of each 2 x 2 block of an interior array."""
-    return r[0::2, 0::2] + r[1::2, 0::2] + r[0::2, 1::2] + r[1::2, 1::2]
-
-
-def prolong(xc: torch.Tensor) -> torch.Tensor:
-    """Injection of a coarse interior array onto the fine cells."""
-    n, m = xc.shape
-    return xc[:, None, :, None].expand(n, 2, m, 2).reshape(2 * n, 2 * m)
-
-
 class MultigridPoisson:
     """The multigrid solver of one grid; ``update(lx, ly)`` when the bodies move, ``solve(x, b)`` each step.
 
     ``tol`` is absolute, in the units of b (the max-norm of the residual, i.e. of Δx ∇·u after the
-    projection [m/s]); ``max_cycles`` V-cycles at most.
+    projection [m/s]); ``max_cycles`` V-cycles at most.  ``compiled`` runs the kernels through
+    ``torch.compile`` (kernels.py).
     """
 
     def __init__(self, lx: torch.Tensor, ly: torch.Tensor, periodic=(False, False), tol: float = 1e-5,
                  max_cycles: int = 40, smoother: str = "gauss_seidel", pre_sweeps: int = 1, post_sweeps: int = 1,
-                 coarse_iterations: int = 200):
+                 coarse_iterations: int = 200, compiled: bool = False):
         if smoother not in ("gauss_seidel", "jacobi"):
             raise ValueError(f"smoother must be 'gauss_seidel' or 'jacobi', got {smoother!r}")
         if not tol > 0:
@@ -171,49 +113,92 @@ class MultigridPoisson:
         if max_cycles < 1:
             raise ValueError(f"max_cycles must be >= 1, got {max_cycles!r}")
         self.n_levels = check_coarsenable(lx.shape[0] - 2, lx.shape[1] - 2)
-        self.periodic = tuple(periodic)
+        self.periodic = tuple(bool(p) for p in periodic)
         self.tol, self.max_cycles, self.smoother = tol, max_cycles, smoother
         self.pre, self.post, self.coarse_iterations = pre_sweeps, post_sweeps, coarse_iterations
+        self.k = kernels(compiled)
         self.stats = PoissonStats()
         self.update(lx, ly)
 
     def update(self, lx: torch.Tensor, ly: torch.Tensor) -> None:
         """Rebuild every level from new fine face coefficients (one ghost layer, zero on Neumann sides)."""
-        self.levels = [Level(lx, ly, self.periodic)]
+        self.levels = [Level(lx, ly)]
         for _ in range(self.n_levels - 1):
             lx, ly = restrict_coefficients(lx, ly)
-            self.levels.append(Level(lx, ly, self.periodic))
+            self.levels.append(Level(lx, ly))
+        self._tensors = tuple(lev.tensors for lev in self.levels)
+        coarse = self.levels[-1]
+        self._coarse_its = min(self.coarse_iterations, 2 * coarse.n * coarse.m)
 
-    def _remove_mean(self, r: torch.Tensor, level: Level) -> torch.Tensor:
+    def residual(self, lev: Level, x: torch.Tensor) -> torch.Tensor:
+        return self.k.residual(x, lev.b, lev.lx, lev.ly, lev.fluid, *self.periodic)
+
+    def _smooth(self, lev: Level, sweeps: int) -> None:
+        for _ in range(sweeps):
+            if self.smoother == "gauss_seidel":
+                lev.x = self.k.gauss_seidel(lev.x, lev.b, lev.lx, lev.ly, lev.w_red, lev.w_black, *self.periodic)
+            else:
+                lev.x = self.k.jacobi(lev.x, lev.b, lev.lx, lev.ly, lev.w_jacobi, *self.periodic)
+
+    @staticmethod
+    def _remove_mean(r: torch.Tensor, level: Level) -> torch.Tensor:
         return r - level.fluid * (r.sum() / max(level.n_fluid, 1.0))
+
+    def _coarsest(self, lev: Level) -> None:
+        """Jacobi-preconditioned conjugate gradients from x, until the residual fell by 1e-6."""
+        r = self.residual(lev, lev.x)
+        z = r * lev.inv_d
+        p = z.clone()
+        rho = float((r * z).sum())
+        rho0 = abs(rho)
+        x = lev.x[1:-1, 1:-1].clone()
+        zero = torch.zeros_like(p)
+        for _ in range(min(self.coarse_iterations, 2 * lev.n * lev.m)):
+            if rho0 == 0.0 or abs(rho) <= 1e-12 * rho0:
+                break
+            q = -self.k.residual(F.pad(p, (1, 1, 1, 1)), zero, lev.lx, lev.ly, lev.fluid, *self.periodic)
+            pq = float((p * q).sum())
+            if pq == 0.0:
+                break
+            alpha = rho / pq
+            x = x + alpha * p
+            r = r - alpha * q
+            z = r * lev.inv_d
+            rho_new = float((r * z).sum())
+            p = z + (rho_new / rho) * p
+            rho = rho_new
+        lev.x = F.pad(x, (1, 1, 1, 1))
 
     def vcycle(self, k: int = 0) -> None:
         lev = self.levels[k]
         if k == self.n_levels - 1:
-            lev.conjugate_gradient(lev.x, lev.b, self.coarse_iterations)
+            self._coarsest(lev)
             return
-        lev.smooth(lev.x, lev.b, self.pre, self.smoother)
+        self._smooth(lev, self.pre)
         coarse = self.levels[k + 1]
-        coarse.b = self._remove_mean(restrict(lev.residual(lev.x, lev.b)), coarse)
-        coarse.x.zero_()
+        coarse.b = self._remove_mean(self.k.restrict(self.residual(lev, lev.x)), coarse)
+        coarse.x = torch.zeros_like(coarse.x)
         self.vcycle(k + 1)
-        lev.x[1:-1, 1:-1] += prolong(coarse.x[1:-1, 1:-1])
-        lev.smooth(lev.x, lev.b, self.post, self.smoother)
+        lev.x = self.k.prolong_add(lev.x, coarse.x[1:-1, 1:-1])
+        self._smooth(lev, self.post)
 
     def solve(self, x: torch.Tensor, b: torch.Tensor) -> PoissonStats:
-        """Solve A x = b in place on ``x`` (interior shape, the initial guess on entry); b interior shape."""
+        """Solve A x = b (interior shapes), ``x`` the initial guess.  The solution, with its ghost layer
+        filled, is left in ``levels[0].x``."""
         top = self.levels[0]
         top.b = self._remove_mean(b * top.fluid, top)
-        top.x[1:-1, 1:-1] = x
-        r = top.residual(top.x, top.b)
-        res0 = res = float(r.abs().max())
+        top.x = F.pad(x, (1, 1, 1, 1))
+        res0 = res = float(self.residual(top, top.x).abs().max())
         cycles = 0
+        x = top.x
         while res > self.tol and cycles < self.max_cycles:
-            self.vcycle(0)
+            x, r = self.k.vcycle(x, top.b, self._tensors, self.smoother, self.pre, self.post, self._coarse_its,
+                                 *self.periodic)
             cycles += 1
-            res = float(top.residual(top.x, top.b).abs().max())
+            res = float(r)
             if res != res:
                 break
-        x.copy_(top.x[1:-1, 1:-1])
+        top.x = x
+        top.x = wrap(top.x, *self.periodic)
         self.stats = PoissonStats(cycles, res0, res, res <= self.tol)
         return self.stats

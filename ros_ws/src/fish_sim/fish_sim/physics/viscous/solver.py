@@ -34,8 +34,8 @@ from fish_sim.physics.panel.errors import SimulationDiverged
 from . import bdim
 from .body import Body, Footprint, integrate_load
 from .boundaries import Boundaries, Inflow, VelocityBC, inflow_profile
-from .convection import momentum_rhs
 from .grid import G, Grid
+from .kernels import kernels
 from .motion import Kinematics, Load
 from .multigrid import MultigridPoisson, PoissonStats
 from .sampling import cell_centred, interpolate, vorticity
@@ -45,7 +45,8 @@ from .sampling import cell_centred, interpolate, vorticity
 class FluidParams:
     """Fluid and numerics: viscosity ``nu`` [m²/s], ``density`` [kg/m³], the CFL number, the BDIM kernel
     half-width ``eps`` [cells], the Poisson tolerance relative to the reference speed (the max-norm of
-    Δx ∇·u after a step over U), its V-cycle limit and smoother, and the coupling's sub-iterations."""
+    Δx ∇·u after a step over U), its V-cycle limit and smoother, the coupling's sub-iterations, and
+    ``compile``: run the kernels through ``torch.compile`` (kernels.py; the first steps pay the compile)."""
 
     nu: float
     density: float = 1000.0
@@ -57,6 +58,7 @@ class FluidParams:
     sub_iterations: int = 1
     reference_speed: float | None = None
     max_dt: float | None = None
+    compile: bool = False
 
     def __post_init__(self):
         def bad(name, cond):
@@ -73,6 +75,7 @@ class FluidParams:
         bad("reference_speed", self.reference_speed is None or (math.isfinite(self.reference_speed)
                                                                   and self.reference_speed > 0))
         bad("max_dt", self.max_dt is None or (math.isfinite(self.max_dt) and self.max_dt > 0))
+        bad("compile", isinstance(self.compile, bool))
 
 
 @dataclass
@@ -104,6 +107,7 @@ class ViscousFlow:
                 raise ValueError(f"bodies must be Body objects, got {b!r}")
             b.check_inside(grid)
         self.bc = VelocityBC(grid, boundaries)
+        self.k = kernels(fluid.compile)
         self.u_ref = fluid.reference_speed or boundaries.reference_speed()
         self.time = 0.0
         self.steps = 0
@@ -168,7 +172,8 @@ class ViscousFlow:
         if self.poisson is None:
             self.poisson = MultigridPoisson(lx, ly, (self.bcs.periodic_x, self.bcs.periodic_y),
                                             tol=self.fluid.poisson_tol * self.u_ref,
-                                            max_cycles=self.fluid.max_cycles, smoother=self.fluid.smoother)
+                                            max_cycles=self.fluid.max_cycles, smoother=self.fluid.smoother,
+                                            compiled=self.fluid.compile)
         else:
             self.poisson.update(lx, ly)
 
@@ -193,47 +198,36 @@ class ViscousFlow:
     # ---- the step ---------------------------------------------------------------------------------
     def stable_dt(self) -> float:
         """Δt from the CFL condition on the current velocity [s]."""
-        g, nx, ny = self.grid, self.grid.nx, self.grid.ny
-        u, v = self.u, self.v
-        out = (u[G + 1:nx + G + 1, G:ny + G].clamp(min=0) - u[G:nx + G, G:ny + G].clamp(max=0)
-               + v[G:nx + G, G + 1:ny + G + 1].clamp(min=0) - v[G:nx + G, G:ny + G].clamp(max=0))
-        rate = float(out.max()) + 5.0 * self.fluid.nu / g.dx
+        g = self.grid
+        rate = float(self.k.cfl_rate(self.u, self.v)) + 5.0 * self.fluid.nu / g.dx
         for b in self.bodies:  # a moving body's own speed bounds the step too
             u_b, v_b, w_b = b.kin.velocity
             rate = max(rate, (abs(u_b) + abs(v_b) + abs(w_b) * b.shape.bound) + 5.0 * self.fluid.nu / g.dx)
         dt = self.fluid.cfl * g.dx / rate
         return min(dt, self.fluid.max_dt) if self.fluid.max_dt else dt
 
-    def _rhs(self, u, v):
-        return momentum_rhs(u, v, self.fluid.nu, self.grid.dx, self.grid.nx, self.grid.ny)
-
-    def _blend(self, fu, fv):
+    def _moments(self):
         if not self.bodies:
-            return fu, fv
-        return (bdim.blend(fu, self.m0u, self.m1xu, self.m1yu, self.vbu),
-                bdim.blend(fv, self.m0v, self.m1xv, self.m1yv, self.vbv))
+            return None, None
+        return ((self.m0u, self.m1xu, self.m1yu, self.vbu), (self.m0v, self.m1xv, self.m1yv, self.vbv))
 
     def _project(self, u, v, dt):
-        """Make (u, v) divergence-free in place; the pressure of the solve [Pa] into self.p."""
+        """(u, v) made divergence-free; the pressure of the solve [Pa] into self.p."""
         g, nx, ny = self.grid, self.grid.nx, self.grid.ny
         rho, dx = self.fluid.density, g.dx
         ii, jj = slice(G, nx + G), slice(G, ny + G)
-        b = (u[G + 1:nx + G + 1, jj] - u[ii, jj]) + (v[ii, G + 1:ny + G + 1] - v[ii, jj])
         phi = self.p[ii, jj] * (dt / (rho * dx))  # warm start from the last pressure
-        stats = self.poisson.solve(phi, b)
+        stats = self.poisson.solve(phi, self.k.divergence(u, v))
         self.stats.poisson.append(stats)
-        top = self.poisson.levels[0]
-        x = top.x
-        top.fill_ghosts(x)
-        # faces G .. n+G of each direction, between cells i-1 and i; x has one ghost layer
-        u[G:nx + G + 1, jj] -= self.lu[G:nx + G + 1, jj] * (x[1:nx + 2, 1:ny + 1] - x[0:nx + 1, 1:ny + 1])
-        v[ii, G:ny + G + 1] -= self.lv[ii, G:ny + G + 1] * (x[1:nx + 1, 1:ny + 2] - x[1:nx + 1, 0:ny + 1])
+        x = self.poisson.levels[0].x
+        u, v = self.k.subtract_gradient(u, v, self.lu, self.lv, x)
         self.p[ii, jj] = x[1:nx + 1, 1:ny + 1] * (rho * dx / dt)
         self._fill_pressure_ghosts()
         if not stats.converged and not (stats.residual <= 50.0 * self.poisson.tol):
             raise SimulationDiverged(
                 f"the pressure Poisson solve did not converge at t = {self.time:.6g} s (step {self.steps}): "
                 f"max residual {stats.residual:.3g} after {stats.cycles} V-cycles, tolerance {self.poisson.tol:.3g}")
+        return u, v
 
     def _fill_pressure_ghosts(self):
         p, nx, ny = self.p, self.grid.nx, self.grid.ny
@@ -266,38 +260,38 @@ class ViscousFlow:
                 raise ValueError(f"dt = {dt:.4g} s is unstable here: the CFL limit is {limit / self.fluid.cfl:.4g} s "
                                  f"(CFL 1; the solver's own step at CFL {self.fluid.cfl:g} is {limit:.4g} s)")
         self.stats = StepStats(dt=dt)
-        t = self.time
+        k, t, f = self.k, self.time, self.grid.nx + G
+        nu, dx = self.fluid.nu, self.grid.dx
         moving = [b.moving for b in self.bodies]
         coupled = any(b.motion.coupled for b in self.bodies)
-        u0, v0 = self.u.clone(), self.v.clone()
+        u0, v0 = self.u, self.v
         # predictor
-        ru, rv = self._rhs(u0, v0)
+        ru, rv = k.rhs(u0, v0, nu, dx)
         if any(moving):
             self._measure([b.motion.predict(t, dt, b.load) if m else b.kin for b, m in zip(self.bodies, moving)])
-        us, vs = self._blend(u0 + dt * ru, v0 + dt * rv)
+        dt_t = self.grid.tensor(dt)  # a tensor, so that a compiled kernel does not specialise on each Δt
+        us, vs = k.stage(u0, v0, ru, rv, dt_t, *self._moments())
         self.bc.apply(us, vs)
         if self.bcs.has_outflow:
             self.bc.convect_exit(us, u0, u0, dt, 1.0)
-        self._project(us, vs, dt)
+        us, vs = self._project(us, vs, dt)
         self.bc.apply(us, vs)
         # corrector
-        ru, rv = self._rhs(us, vs)
+        ru, rv = k.rhs(us, vs, nu, dx)
         passes = self.fluid.sub_iterations if coupled else 1
         loads = self._loads(us, vs) if coupled else None
-        for k in range(passes):
+        for n in range(passes):
             if coupled:
-                kins = [b.motion.correct(t, dt, ld) if b.motion.coupled else b.footprint.kin
-                        for b, ld in zip(self.bodies, loads)]
-                self._measure(kins)
-            fu, fv = self._blend(u0 + dt * ru, v0 + dt * rv)
-            u1, v1 = 0.5 * (us + fu), 0.5 * (vs + fv)
+                self._measure([b.motion.correct(t, dt, ld) if b.motion.coupled else b.footprint.kin
+                               for b, ld in zip(self.bodies, loads)])
+            u1, v1 = k.heun(us, vs, u0, v0, ru, rv, dt_t, *self._moments())
             self.bc.apply(u1, v1)
             if self.bcs.has_outflow:
-                u1[self.grid.nx + G] = us[self.grid.nx + G]
+                u1[f] = us[f]
                 self.bc.convect_exit(u1, u0, us, dt, 0.5)
-            self._project(u1, v1, 0.5 * dt)
+            u1, v1 = self._project(u1, v1, 0.5 * dt)
             self.bc.apply(u1, v1)
-            if coupled and k + 1 < passes:
+            if coupled and n + 1 < passes:
                 loads = self._loads(u1, v1)
         self.u, self.v = u1, v1
         for b in self.bodies:
@@ -335,10 +329,7 @@ class ViscousFlow:
     # ---- what the fluid tells ----------------------------------------------------------------------
     def divergence(self) -> torch.Tensor:
         """∇·u [1/s] of the interior cells (nx, ny), zero in cells closed by a body."""
-        nx, ny, dx = self.grid.nx, self.grid.ny, self.grid.dx
-        ii, jj = slice(G, nx + G), slice(G, ny + G)
-        d = (self.u[G + 1:nx + G + 1, jj] - self.u[ii, jj] + self.v[ii, G + 1:ny + G + 1] - self.v[ii, jj]) / dx
-        return d * self.poisson.levels[0].fluid
+        return self.k.divergence(self.u, self.v) / self.grid.dx * self.poisson.levels[0].fluid
 
     def pressure_at(self, x, y) -> torch.Tensor:
         """Pressure [Pa] at world points by bilinear interpolation of the cell values."""
@@ -360,21 +351,28 @@ class ViscousFlow:
     def cell_velocity(self):
         return cell_centred(self.u, self.v, self.grid)
 
-    def surface_pressure(self, body: Body | int, points_body, offset_cells: float = 1.5) -> torch.Tensor:
-        """Pressure [Pa] at body-frame points (P, 2) of a body: each point is carried along the outward normal
-        to ``offset_cells`` cells off the wall and the fluid's pressure interpolated there (the lateral line)."""
+    def surface_pressure(self, body: Body | int, points_body, offset_cells: float = 1.5,
+                         extrapolate: bool = True) -> torch.Tensor:
+        """Pressure [Pa] at body-frame points (P, 2) of a body, sampled in the fluid off the wall (the
+        lateral line): each point is carried along the outward normal to ``offset_cells`` cells off the
+        surface, past the kernel's smeared band, and the pressure interpolated there; with ``extrapolate``
+        a second sample one cell further out extends the normal profile linearly back to the wall."""
         b = self.bodies[body] if isinstance(body, int) else body
         dx = self.grid.dx
-        w = body_points = b.to_world(points_body)
+        w = b.to_world(points_body)
         x, y = w[:, 0], w[:, 1]
         h = 0.25 * dx
         d = b.sdf(x, y)
         gx = (b.sdf(x + h, y) - b.sdf(x - h, y)) / (2 * h)
         gy = (b.sdf(x, y + h) - b.sdf(x, y - h)) / (2 * h)
         n = torch.sqrt(gx * gx + gy * gy).clamp(min=1e-12)
-        step = offset_cells * dx - d
-        del body_points
-        return self.pressure_at(x + gx / n * step, y + gy / n * step)
+        nx_, ny_ = gx / n, gy / n
+        s1 = offset_cells * dx - d
+        p1 = self.pressure_at(x + nx_ * s1, y + ny_ * s1)
+        if not extrapolate:
+            return p1
+        p2 = self.pressure_at(x + nx_ * (s1 + dx), y + ny_ * (s1 + dx))
+        return p1 + (p1 - p2) * offset_cells
 
     def footprint(self, body: int) -> Footprint:
         return self.bodies[body].footprint

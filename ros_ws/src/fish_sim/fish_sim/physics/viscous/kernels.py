@@ -1,0 +1,193 @@
+"""The solver's whole-array kernels, eager (the reference) or fused by ``torch.compile`` (the fast path).
+
+Each kernel is a pure function of tensors and Python numbers that returns new tensors, written once and
+run either way: :func:`kernels` returns them as they are or compiled (inductor: C++ on the CPU, Triton
+on CUDA), and the tests check that both give the same step.  Fields have the padded layouts of grid.py
+(velocity: two ghost layers) and multigrid.py (Poisson levels: one).
+"""
+
+from __future__ import annotations
+
+import functools
+from types import SimpleNamespace
+
+import torch
+import torch.nn.functional as F
+
+from .convection import momentum_rhs
+
+G = 2
+
+
+def rhs(u, v, nu: float, dx: float):
+    """-∇·(u u) + ν ∇²u of both components [m/s²] (convection.py)."""
+    return momentum_rhs(u, v, nu, dx, u.shape[0] - 2 * G, u.shape[1] - 2 * G)
+
+
+def _blend(f, m0, m1x, m1y, vb):
+    g = f - vb
+    grad = F.pad(m1x[1:-1, 1:-1] * (g[2:, 1:-1] - g[:-2, 1:-1]) + m1y[1:-1, 1:-1] * (g[1:-1, 2:] - g[1:-1, :-2]),
+                 (1, 1, 1, 1))
+    return vb + m0 * g + 0.5 * grad
+
+
+def stage(u0, v0, ru, rv, dt: float, bu, bv):
+    """B(u⁰ + Δt r): the fluid's update blended with the bodies' (bdim.py); ``bu``/``bv`` the moments
+    (μ0, μ1 n_x, μ1 n_y, V) of the x- and y-faces, or None without bodies."""
+    fu, fv = u0 + dt * ru, v0 + dt * rv
+    if bu is None:
+        return fu, fv
+    return _blend(fu, *bu), _blend(fv, *bv)
+
+
+def heun(us, vs, u0, v0, ru, rv, dt: float, bu, bv):
+    """The corrector's (u' + B(u⁰ + Δt r(u'))) / 2."""
+    fu, fv = stage(u0, v0, ru, rv, dt, bu, bv)
+    return 0.5 * (us + fu), 0.5 * (vs + fv)
+
+
+def divergence(u, v):
+    """Σ_faces of the interior cells' outflow [m/s] (Δx ∇·u)."""
+    nx, ny = u.shape[0] - 2 * G, u.shape[1] - 2 * G
+    return (u[G + 1:nx + G + 1, G:ny + G] - u[G:nx + G, G:ny + G]) + (v[G:nx + G, G + 1:ny + G + 1] - v[G:nx + G, G:ny + G])
+
+
+def subtract_gradient(u, v, lu, lv, x):
+    """u - μ0 ∂x on every face between two cells (x with one ghost layer, grid units)."""
+    nx, ny = u.shape[0] - 2 * G, u.shape[1] - 2 * G
+    gu = F.pad(lu[G:nx + G + 1, G:ny + G] * (x[1:nx + 2, 1:ny + 1] - x[0:nx + 1, 1:ny + 1]), (G, G, G, G - 1))
+    gv = F.pad(lv[G:nx + G, G:ny + G + 1] * (x[1:nx + 1, 1:ny + 2] - x[1:nx + 1, 0:ny + 1]), (G, G - 1, G, G))
+    return u - gu, v - gv
+
+
+def cfl_rate(u, v):
+    """max over cells of the outflowing face speeds [m/s]."""
+    nx, ny = u.shape[0] - 2 * G, u.shape[1] - 2 * G
+    out = (u[G + 1:nx + G + 1, G:ny + G].clamp(min=0) - u[G:nx + G, G:ny + G].clamp(max=0)
+           + v[G:nx + G, G + 1:ny + G + 1].clamp(min=0) - v[G:nx + G, G:ny + G].clamp(max=0))
+    return out.max()
+
+
+# ---- multigrid (one ghost layer) ---------------------------------------------------------------------
+def wrap(x, px: bool, py: bool):
+    """x with its ghost layer filled periodically along the periodic directions."""
+    if px:
+        x = torch.cat((x[-2:-1], x[1:-1], x[1:2]), 0)
+    if py:
+        x = torch.cat((x[:, -2:-1], x[:, 1:-1], x[:, 1:2]), 1)
+    return x
+
+
+def operator(x, lx, ly):
+    """A x = Σ_faces L (x_nb - x) on the interior."""
+    c = x[1:-1, 1:-1]
+    return (lx[2:, 1:-1] * (x[2:, 1:-1] - c) + lx[1:-1, 1:-1] * (x[:-2, 1:-1] - c)
+            + ly[1:-1, 2:] * (x[1:-1, 2:] - c) + ly[1:-1, 1:-1] * (x[1:-1, :-2] - c))
+
+
+def residual(x, b, lx, ly, fluid, px: bool, py: bool):
+    return (b - operator(wrap(x, px, py), lx, ly)) * fluid
+
+
+def gauss_seidel(x, b, lx, ly, w_red, w_black, px: bool, py: bool):
+    """One red-black Gauss-Seidel sweep (w = colour mask / diagonal)."""
+    x = wrap(x, px, py)
+    x = x + F.pad(w_red * (b - operator(x, lx, ly)), (1, 1, 1, 1))
+    x = wrap(x, px, py)
+    return x + F.pad(w_black * (b - operator(x, lx, ly)), (1, 1, 1, 1))
+
+
+def jacobi(x, b, lx, ly, w, px: bool, py: bool):
+    """One damped Jacobi sweep (w = ω / diagonal)."""
+    x = wrap(x, px, py)
+    return x + F.pad(w * (b - operator(x, lx, ly)), (1, 1, 1, 1))
+
+
+def restrict(r):
+    """Sum of each 2 x 2 block."""
+    return r[0::2, 0::2] + r[1::2, 0::2] + r[0::2, 1::2] + r[1::2, 1::2]
+
+
+def prolong_add(x, xc):
+    """x (one ghost layer) plus the coarse interior correction injected onto the fine cells."""
+    n, m = xc.shape
+    e = xc[:, None, :, None].expand(n, 2, m, 2).reshape(2 * n, 2 * m)
+    return x + F.pad(e, (1, 1, 1, 1))
+
+
+def coarse_cg(x, b, lx, ly, fluid, inv_d, iterations: int, px: bool, py: bool):
+    """``iterations`` steps of Jacobi-preconditioned conjugate gradients from x (one ghost layer), without
+    data-dependent branches (so that it compiles into one graph): once the preconditioned residual has
+    fallen by 1e-12 (or a direction has no curvature left) the remaining steps leave x as it is."""
+    r = residual(x, b, lx, ly, fluid, px, py)
+    z = r * inv_d
+    p = z
+    rho = (r * z).sum()
+    floor = rho.abs() * 1e-24 + torch.finfo(x.dtype).tiny
+    xi = x[1:-1, 1:-1]
+    zero = torch.zeros_like(rho)
+    for _ in range(iterations):
+        q = -residual(F.pad(p, (1, 1, 1, 1)), torch.zeros_like(p), lx, ly, fluid, px, py)
+        pq = (p * q).sum()
+        live = (rho.abs() > floor) & (pq > floor)
+        alpha = torch.where(live, rho / torch.where(live, pq, torch.ones_like(pq)), zero)
+        xi = xi + alpha * p
+        r = r - alpha * q
+        z = r * inv_d
+        rho_new = (r * z).sum()
+        beta = torch.where(live, rho_new / torch.where(live, rho, torch.ones_like(rho)), zero)
+        p = z + beta * p
+        rho = torch.where(live, rho_new, zero)
+    return F.pad(xi, (1, 1, 1, 1))
+
+
+def remove_mean(r, fluid, n_fluid):
+    return r - fluid * (r.sum() / n_fluid)
+
+
+def vcycle(x, b, levels, smoother: str, pre: int, post: int, coarse_iterations: int, px: bool, py: bool):
+    """One V-cycle from the finest level down (recursive over ``levels``: tuples (lx, ly, fluid, w_red,
+    w_black, w_jacobi, inv_d, n_fluid)); returns x and the max-norm residual after it."""
+
+    def smooth(x, b, lev, sweeps):
+        lx, ly, fluid, w_red, w_black, w_jacobi, inv_d, n_fluid = lev
+        for _ in range(sweeps):
+            if smoother == "gauss_seidel":
+                x = gauss_seidel(x, b, lx, ly, w_red, w_black, px, py)
+            else:
+                x = jacobi(x, b, lx, ly, w_jacobi, px, py)
+        return x
+
+    def cycle(x, b, k):
+        lev = levels[k]
+        if k == len(levels) - 1:
+            return coarse_cg(x, b, lev[0], lev[1], lev[2], lev[6], coarse_iterations, px, py)
+        x = smooth(x, b, lev, pre)
+        coarse = levels[k + 1]
+        bc = remove_mean(restrict(residual(x, b, lev[0], lev[1], lev[2], px, py)), coarse[2], coarse[7])
+        xc = cycle(torch.zeros((bc.shape[0] + 2, bc.shape[1] + 2), dtype=x.dtype, device=x.device), bc, k + 1)
+        x = prolong_add(x, xc[1:-1, 1:-1])
+        return smooth(x, b, lev, post)
+
+    x = cycle(x, b, 0)
+    top = levels[0]
+    return x, residual(x, b, top[0], top[1], top[2], px, py).abs().max()
+
+
+def predictor(u0, v0, dt: float, nu: float, dx: float, bu, bv):
+    """The predictor's B(u⁰ + Δt r(u⁰)) before the boundary conditions."""
+    ru, rv = rhs(u0, v0, nu, dx)
+    return stage(u0, v0, ru, rv, dt, bu, bv)
+
+
+NAMES = ("rhs", "stage", "heun", "divergence", "subtract_gradient", "cfl_rate", "residual", "gauss_seidel",
+         "jacobi", "restrict", "prolong_add", "coarse_cg", "vcycle", "predictor")
+
+
+@functools.cache
+def kernels(compiled: bool) -> SimpleNamespace:
+    """The kernels as plain functions, or each wrapped by ``torch.compile`` (shapes dynamic)."""
+    fns = {name: globals()[name] for name in NAMES}
+    if compiled:
+        fns = {name: torch.compile(fn, dynamic=False) for name, fn in fns.items()}
+    return SimpleNamespace(**fns)
