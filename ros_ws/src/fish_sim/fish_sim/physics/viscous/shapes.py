@@ -82,8 +82,11 @@ class Ellipse:
 
     def sdf(self, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
         k0 = torch.sqrt((x / self.a) ** 2 + (y / self.b) ** 2)
-        k1 = torch.sqrt((x / self.a**2) ** 2 + (y / self.b**2) ** 2).clamp(min=1e-12)
-        return k0 * (k0 - 1.0) / k1
+        k1 = torch.sqrt((x / self.a**2) ** 2 + (y / self.b**2) ** 2)
+        near_centre = k1 < 1e-9 / min(self.a, self.b)
+        d = k0 * (k0 - 1.0) / torch.where(near_centre, torch.ones_like(k1), k1)
+        # at the centre the estimate's limit is -(distance to the nearer vertex)
+        return torch.where(near_centre, torch.full_like(d, -min(self.a, self.b)), d)
 
 
 @dataclass(frozen=True)
@@ -122,7 +125,7 @@ class Polygon:
         return torch.where(inside, -d, d).reshape(x.shape)
 
 
-def naca4(code: str = "0018", chord: float = 1.0, n_points: int = 161, leading_edge_at_origin: bool = False) -> Polygon:
+def naca4(code: str = "0018", chord: float = 1.0, n_points: int = 160, leading_edge_at_origin: bool = False) -> Polygon:
     """A NACA 4-digit section (the panel package's outline) as a polygon, leading edge towards +x.
 
     Its origin is the area centroid, or the leading edge when ``leading_edge_at_origin`` (the pivot of
