@@ -196,3 +196,20 @@ def test_a_body_whose_state_goes_non_finite_raises_simulation_diverged():
     motion.qd = float("nan")  # what a blown-up body equation leaves behind
     with pytest.raises(SimulationDiverged, match="cylinder"):
         flow.step()
+
+
+def test_a_poisson_solve_short_of_its_tolerance_is_not_passed_silently():
+    """solver.py's docstring: a Poisson solve that does not converge raises SimulationDiverged.  _project lets
+    any residual up to 50 x the tolerance through, so a step can return with the divergence 10 x over its
+    bound and nothing but stats.converged = False to say so."""
+    def initial(x, y):
+        return torch.sin(2 * math.pi * x / 1.6) * torch.cos(2 * math.pi * y / 1.6), 0.0 * x
+
+    fluid = FluidParams(nu=1e-2, density=1.0, poisson_tol=2.5e-3, max_cycles=1)
+    flow = ViscousFlow(box(), Boundaries.periodic(), fluid, initial=initial)
+    try:
+        flow.step()
+    except SimulationDiverged:
+        return
+    assert all(s.converged for s in flow.stats.poisson), flow.stats.poisson
+    assert float(flow.divergence().abs().max()) * flow.grid.dx <= fluid.poisson_tol * 1.0001

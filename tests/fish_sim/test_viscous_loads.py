@@ -123,3 +123,21 @@ def test_heaving_cylinder_feels_its_added_mass():
     ratio = body.load.fy / (-m_a * accel)
     assert 0.95 < ratio < 1.3
     assert abs(body.load.fx) < 1e-6 * abs(body.load.fy)
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+def test_pressure_is_relative_to_the_domain_mean(dtype):
+    """solver.py's docstring: pressure relative to the domain's mean (the Neumann problem fixes no level).
+    Bug: nothing removes the level, so the warm-started potential drifts (in float32 at once: the mean
+    of p is several times its spread after one step), which also lifts float32's round-off floor above the
+    Poisson tolerance (test_viscous_coupling's float32 test)."""
+    g = Grid(32, 16, D / 4, dtype=dtype)
+    body = Body(Circle(D / 2), Fixed((X0, Y0, 0.0)))
+    flow = ViscousFlow(g, Boundaries.channel(U), FluidParams(nu=1e-3, density=1.0), bodies=[body])
+    for _ in range(3):
+        flow.step()
+        fluid = flow.poisson.levels[0].fluid
+        p = g.interior(flow.p)
+        mean = float((p * fluid).sum() / fluid.sum())
+        spread = float(((p - mean) * fluid).abs().max())
+        assert abs(mean) < 1e-3 * spread
