@@ -89,9 +89,9 @@ def test_taylor_green_decays_like_the_exact_solution_and_the_error_falls_with_th
 # ---- inflow -----------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def noslip_uniform():
-    """Uniform inflow into a no-slip channel 4 x 1 (64 x 16 cells), Re_H = 100, after 1 s."""
+    """Uniform inflow into a no-slip channel 2 x 1 (32 x 16 cells), Re_H = 100, after 1 s."""
     torch.set_num_threads(1)
-    g = Grid(64, 16, 1 / 16, dtype=torch.float64)
+    g = Grid(32, 16, 1 / 16, dtype=torch.float64)
     flow = ViscousFlow(g, Boundaries.channel(1.0, "uniform", slip=False), FluidParams(nu=0.01, density=1.0))
     flow.advance(1.0)
     return flow
@@ -207,7 +207,7 @@ def test_no_slip_walls_hold_the_fluid_at_rest_on_the_wall(noslip_uniform):
     assert torch.equal(f.u[:, ny + G], -f.u[:, ny + G - 1])
     assert torch.all(f.v[:, G] == 0.0) and torch.all(f.v[:, ny + G] == 0.0)
     # a boundary layer has grown: slow next to the walls, faster than the inflow on the centreline
-    profile = f.u[G + 40, rows(g)]
+    profile = f.u[G + 24, rows(g)]
     assert float(profile[0]) < 0.5 * float(profile.max())
     assert float(profile[-1]) < 0.5 * float(profile.max())
     assert float(profile[ny // 2]) > 1.05
