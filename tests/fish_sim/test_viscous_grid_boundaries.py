@@ -86,6 +86,23 @@ def test_taylor_green_decays_like_the_exact_solution_and_the_error_falls_with_th
     assert torch.equal(flow.v[:, :G], flow.v[:, n:n + G]) and torch.equal(flow.v[:, n + G:], flow.v[:, G:2 * G])
 
 
+def test_float32_runs_the_same_taylor_green_decay():
+    """The same code in float32: the decay agrees with float64 to single precision's few digits."""
+    out = []
+    for dtype in (torch.float32, torch.float64):
+        g = Grid(16, 16, 2 * math.pi / 16, dtype=dtype)
+
+        def initial(x, y):
+            return torch.sin(x) * torch.cos(y), -torch.cos(x) * torch.sin(y)
+
+        flow = ViscousFlow(g, Boundaries.periodic(), FluidParams(nu=0.1, density=1.0), initial=initial)
+        for _ in range(5):
+            flow.step(dt=0.05)
+        assert flow.u.dtype == dtype
+        out.append(flow.u.double())
+    assert float((out[0] - out[1]).abs().max()) < 1e-4
+
+
 # ---- inflow -----------------------------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def noslip_uniform():

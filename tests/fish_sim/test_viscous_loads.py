@@ -59,6 +59,9 @@ def test_surface_pressure_front_stagnation_above_the_rear_and_the_sides(stream):
     # the sides are where the flow is fastest: below the upstream pressure, and equal by symmetry
     assert top < p_up - 0.5 * Q
     assert top == pytest.approx(bottom, abs=1e-3 * Q)  # to the Poisson tolerance (red-black order)
+    # extrapolated back to the wall, the front sensor reads more: pressure rises towards the stagnation point
+    raw = float(stream.surface_pressure(0, [[-D / 2, 0.0]], extrapolate=False)[0])
+    assert p_up < raw < front
     # the surface sensors sample the fluid, not the body's interior
     fp = stream.footprint(0)
     assert fp is stream.bodies[0].footprint
