@@ -215,3 +215,17 @@ def test_multigrid_refuses_an_uncoarsenable_coefficient_array():
     lx, ly = coefficients(30, 30)
     with pytest.raises(ValueError, match="30 x 30"):
         MultigridPoisson(lx, ly)
+
+
+@pytest.mark.parametrize("periodic", [(False, False), (True, True)])
+def test_float32_solve_reaches_a_single_precision_tolerance(periodic):
+    """The solver runs in float32 too (the speed benchmark's precision): the coarsest level's conjugate
+    gradients must stop at float32's round-off instead of iterating on it (1e-24 relative is float64's)."""
+    n = 32
+    lx, ly = coefficients(n, n, periodic)
+    b = apply(manufactured(n, n), lx, ly, periodic).float()
+    scale = float(b.abs().max())
+    mg = MultigridPoisson(lx.float(), ly.float(), periodic, tol=1e-5 * scale, max_cycles=40)
+    stats = mg.solve(torch.zeros_like(b), b)
+    assert stats.converged and stats.cycles < 20, stats
+    assert torch.isfinite(solution(mg)).all()
