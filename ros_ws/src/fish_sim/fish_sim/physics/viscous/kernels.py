@@ -118,18 +118,19 @@ def prolong_add(x, xc):
 def coarse_cg(x, b, lx, ly, fluid, inv_d, iterations: int, px: bool, py: bool):
     """``iterations`` steps of Jacobi-preconditioned conjugate gradients from x (one ghost layer), without
     data-dependent branches (so that it compiles into one graph): once the preconditioned residual has
-    fallen by 1e-12 (or a direction has no curvature left) the remaining steps leave x as it is."""
+    fallen to round-off (100 ε of its start) the remaining steps leave x as it is."""
     r = residual(x, b, lx, ly, fluid, px, py)
     z = r * inv_d
     p = z
     rho = (r * z).sum()
-    floor = rho.abs() * 1e-24 + torch.finfo(x.dtype).tiny
+    # below this the residual is round-off and the directions no longer mean anything
+    floor = rho.abs() * (100 * torch.finfo(x.dtype).eps) ** 2 + torch.finfo(x.dtype).tiny
     xi = x[1:-1, 1:-1]
     zero = torch.zeros_like(rho)
     for _ in range(iterations):
         q = -residual(F.pad(p, (1, 1, 1, 1)), torch.zeros_like(p), lx, ly, fluid, px, py)
         pq = (p * q).sum()
-        live = (rho.abs() > floor) & (pq > floor)
+        live = (rho.abs() > floor) & (pq.abs() > torch.finfo(x.dtype).tiny)  # A is negative semi-definite: pq < 0
         alpha = torch.where(live, rho / torch.where(live, pq, torch.ones_like(pq)), zero)
         xi = xi + alpha * p
         r = r - alpha * q

@@ -147,6 +147,15 @@ class ViscousFlow:
     def _measure(self, kins: list[Kinematics]) -> None:
         """Imprint every body at ``kins`` on the BDIM fields; rebuild the Poisson levels."""
         g, eps = self.grid, self.fluid.eps
+        if self.poisson is not None:  # during a run a body's state comes from its motion
+            for body, kin in zip(self.bodies, kins):
+                if not all(math.isfinite(c) for c in (*kin.pose, *kin.velocity)):
+                    raise SimulationDiverged(f"body {body.name!r} reached a non-finite state {kin} at "
+                                             f"t = {self.time:.6g} s (step {self.steps})")
+                try:
+                    body.check_inside(g, kin, margin_cells=0.0)
+                except ValueError as e:
+                    raise SimulationDiverged(f"at t = {self.time:.6g} s (step {self.steps}): {e}") from None
         for a in (self.m0u, self.m0v):
             a.fill_(1.0)
         for a in (self.m1xu, self.m1yu, self.m1xv, self.m1yv, self.vbu, self.vbv):
@@ -219,11 +228,15 @@ class ViscousFlow:
         phi = self.p[ii, jj] * (dt / (rho * dx))  # warm start from the last pressure
         stats = self.poisson.solve(phi, self.k.divergence(u, v))
         self.stats.poisson.append(stats)
-        x = self.poisson.levels[0].x
+        top = self.poisson.levels[0]
+        # the Neumann problem fixes no level: keep the fluid's mean pressure at zero, so that the warm
+        # start does not drift (in float32 a drifting level would lift the round-off above the tolerance)
+        top.x = top.x - (top.x[1:-1, 1:-1] * top.fluid).sum() / max(top.n_fluid, 1.0)
+        x = top.x
         u, v = self.k.subtract_gradient(u, v, self.lu, self.lv, x)
         self.p[ii, jj] = x[1:nx + 1, 1:ny + 1] * (rho * dx / dt)
         self._fill_pressure_ghosts()
-        if not stats.converged and not (stats.residual <= 50.0 * self.poisson.tol):
+        if not stats.converged:
             raise SimulationDiverged(
                 f"the pressure Poisson solve did not converge at t = {self.time:.6g} s (step {self.steps}): "
                 f"max residual {stats.residual:.3g} after {stats.cycles} V-cycles, tolerance {self.poisson.tol:.3g}")
