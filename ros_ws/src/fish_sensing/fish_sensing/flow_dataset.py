@@ -27,16 +27,15 @@ import argparse
 import hashlib
 import json
 import math
-import multiprocessing
-import os
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
+from fish_sensing.data.sweep import Job, run_sweep, save_arrays
 from fish_sensing.paths import data_path
 from fish_sim.models import P_ATM, pressure_sample  # absolute pressure, as the scenarios report it
-from fish_sim.physics.panel.threads import single_blas_thread
 
 CASES = ("free", "forced")
 
@@ -354,26 +353,28 @@ def run_path(cfg, param: float) -> Path:
     return data_path(cfg.cache_dir) / f"{param:.3f}_{key}.npz"
 
 
+def run_arrays(run: FlowRun) -> dict[str, np.ndarray]:
+    """The arrays of a run's cache file (fields as float32: they are only ever compared at that precision)."""
+    return {
+        "case": np.asarray(run.case),
+        "param": np.asarray(run.param),
+        "dt": np.asarray(run.dt),
+        "surface": run.surface,
+        "ambient": np.asarray(run.ambient),
+        "pressure": run.pressure.astype(np.float32),
+        "velocity": run.velocity.astype(np.float32),
+        "points": run.points,
+        "grid_shape": np.array(run.grid_shape),
+        "rho": np.asarray(run.rho),
+        "U": np.asarray(run.U),
+        "chord": np.asarray(run.chord),
+        "extra": np.asarray(json.dumps({k: np.asarray(v).tolist() for k, v in run.extra.items()})),
+    }
+
+
 def save_run(run: FlowRun, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez_compressed(
-        tmp,
-        case=run.case,
-        param=run.param,
-        dt=run.dt,
-        surface=run.surface,
-        ambient=run.ambient,
-        pressure=run.pressure.astype(np.float32),
-        velocity=run.velocity.astype(np.float32),
-        points=run.points,
-        grid_shape=np.array(run.grid_shape),
-        rho=run.rho,
-        U=run.U,
-        chord=run.chord,
-        extra=json.dumps({k: np.asarray(v).tolist() for k, v in run.extra.items()}),
-    )
-    os.replace(tmp, path)
+    save_arrays(path, run_arrays(run), compress=True)
 
 
 def load_run(path: Path) -> FlowRun:
@@ -399,44 +400,28 @@ def _simulate(cfg, param: float) -> FlowRun:
     return simulate_free(cfg, param) if isinstance(cfg, FreeConfig) else simulate_forced(cfg, param)
 
 
-def _job(args):
-    cfg, param = args
-    path = run_path(cfg, param)
-    if not path.exists():
-        try:
-            with single_blas_thread():
-                run = _simulate(cfg, param)
-            save_run(run, path)
-        except (FloatingPointError, ValueError, np.linalg.LinAlgError) as e:
-            # A diverging panel-method run is reported and left out, not the whole dataset.
-            return f"failed: {param}: {e}"
-    return str(path)
+def _simulate_job(cfg, param: float) -> dict[str, np.ndarray]:
+    """Sweep worker: one run as the arrays of its cache file."""
+    return run_arrays(_simulate(cfg, param))
 
 
-def generate(cfg, processes: int = 2, progress: bool = True) -> list[FlowRun]:
-    """All runs of a case, simulated where not cached, in the order of ``cfg.params``."""
-    from tqdm import tqdm
+def generate(
+    cfg, processes: int = 2, progress: bool = True, retry_failed: bool = False, executor: Executor | None = None
+) -> list[FlowRun]:
+    """All runs of a case, simulated where not cached (sweep runner), in the order of ``cfg.params``.
 
-    todo = [(cfg, p) for p in cfg.params if not run_path(cfg, p).exists()]
-    if todo:
-        if processes > 1 and len(todo) > 1:
-            ctx = multiprocessing.get_context("spawn")
-            with ctx.Pool(min(processes, len(todo))) as pool:
-                for msg in tqdm(
-                    pool.imap_unordered(_job, todo),
-                    total=len(todo),
-                    disable=not progress,
-                    desc=f"flow runs ({type(cfg).__name__})",
-                ):
-                    if msg.startswith("failed"):
-                        print(msg, flush=True)
-        else:
-            for job in tqdm(todo, disable=not progress):
-                _job(job)
-    missing = [p for p in cfg.params if not run_path(cfg, p).exists()]
-    if missing:
-        print(f"flow_dataset: runs failed (diverged) and are left out: {missing}", flush=True)
-    return [load_run(run_path(cfg, p)) for p in cfg.params if p not in missing]
+    executor: default a local pool of ``processes`` spawned workers (spawn: callers such as
+    flow_map have loaded torch, whose thread pools must not be forked). A diverged run is
+    recorded with its diagnosis, left out, and tried again only with ``retry_failed``.
+    """
+    jobs = [Job(run_path(cfg, p).name, (cfg, p), {"param": p}) for p in cfg.params]
+    result = run_sweep(
+        jobs, _simulate_job, data_path(cfg.cache_dir), executor=executor or LocalPool(max(1, processes), "spawn"),
+        retry_failed=retry_failed, progress=progress, desc=f"flow runs ({type(cfg).__name__})", compress=True,
+    )  # fmt: skip
+    if result.failed:
+        print(f"flow_dataset: runs failed (diverged) and are left out: {list(result.failed)}", flush=True)
+    return [load_run(result.paths[j.name]) for j in jobs if j.name in result.paths]
 
 
 def small_config(case: str, cache_dir: str):
@@ -478,23 +463,28 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", choices=(*CASES, "both"), default="both")
     ap.add_argument("--small", action="store_true")
-    ap.add_argument("--processes", type=int, default=2)
+    add_executor_arguments(ap)
+    ap.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
     ap.add_argument("--cache", default=None, help="cache directory (per case; default out/datasets/flow/<case>)")
     a = ap.parse_args(argv)
-    for case in CASES if a.case == "both" else (a.case,):
-        cfg = config(case, a.small, a.cache)
-        runs = generate(cfg, a.processes)
-        print(
-            json.dumps(
-                {
-                    "case": case,
-                    "runs": len(runs),
-                    "snapshots": runs[0].n_snapshots,
-                    "points": int(runs[0].points.shape[0]),
-                    "cache": cfg.cache_dir,
-                }
+    executor = executor_from_arguments(a, start_method="spawn")
+    try:
+        for case in CASES if a.case == "both" else (a.case,):
+            cfg = config(case, a.small, a.cache)
+            runs = generate(cfg, retry_failed=a.retry_failed, executor=executor)
+            print(
+                json.dumps(
+                    {
+                        "case": case,
+                        "runs": len(runs),
+                        "snapshots": runs[0].n_snapshots,
+                        "points": int(runs[0].points.shape[0]),
+                        "cache": cfg.cache_dir,
+                    }
+                )
             )
-        )
+    finally:
+        executor.close()
 
 
 if __name__ == "__main__":

@@ -19,15 +19,14 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import multiprocessing
-import os
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
+from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
+from fish_sensing.data.sweep import Job, run_sweep
 from fish_sensing.paths import data_path
-from fish_sim.physics.panel.threads import single_blas_thread
 
 SPLITS = ("train", "val", "test")
 
@@ -180,19 +179,17 @@ def run_key(config: DatasetConfig, b: float, d: float, seed: int) -> str:
     return hashlib.sha256(json.dumps(what, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _save(path: Path, run: Run) -> None:
-    tmp = path.with_suffix(".tmp.npz")
-    np.savez(
-        tmp,
-        b=run.b,
-        d=run.d,
-        t=run.t,
-        pressure=run.pressure,
-        omega=run.omega,
-        sensor_positions=run.sensor_positions,
-        ambient=run.ambient,
-    )
-    os.replace(tmp, path)  # atomic: an interrupted generation never leaves a half file
+def run_arrays(run: Run) -> dict[str, np.ndarray]:
+    """The arrays of a run's cache file (load_run reads them back)."""
+    return {
+        "b": np.asarray(run.b),
+        "d": np.asarray(run.d),
+        "t": run.t,
+        "pressure": run.pressure,
+        "omega": run.omega,
+        "sensor_positions": run.sensor_positions,
+        "ambient": np.asarray(run.ambient),
+    }
 
 
 def load_run(path: Path) -> Run:
@@ -208,25 +205,9 @@ def load_run(path: Path) -> Run:
         )
 
 
-def _failure_path(path: Path) -> Path:
-    return path.with_suffix(".failed.json")
-
-
-def _job(args) -> tuple[str, str | None]:
-    """Simulate one run into its cache file; a run whose simulation fails leaves a .failed.json."""
-    config, b, d, seed, path = args
-    path = Path(path)
-    if not path.is_file():
-        try:
-            with single_blas_thread():
-                run = simulate(config, b, d, seed)
-        except (RuntimeError, ValueError, FloatingPointError) as err:
-            # SimulationDiverged is a RuntimeError; the run is dropped, not the whole dataset.
-            reason = f"{type(err).__name__}: {err}"
-            _failure_path(path).write_text(json.dumps({"b": b, "d": d, "seed": seed, "error": reason}))
-            return str(path), reason
-        _save(path, run)
-    return str(path), None
+def _simulate_job(config: DatasetConfig, b: float, d: float, seed: int) -> dict[str, np.ndarray]:
+    """Sweep worker: one run as the arrays of its cache file (SimulationDiverged etc. are recorded by the runner)."""
+    return run_arrays(simulate(config, b, d, seed))
 
 
 def run_seed(config: DatasetConfig, split: str, index: int) -> int:
@@ -240,12 +221,14 @@ def generate(
     show_progress: bool = True,
     retry_failed: bool = False,
     splits: tuple[str, ...] = SPLITS,
+    executor: Executor | None = None,
 ) -> ObstacleDataset:
-    """Simulate the runs of `splits` not cached yet (in parallel over processes) and load them.
+    """Simulate the runs of `splits` not cached yet (sweep runner; a local pool of ``processes``
+    workers unless ``executor``, e.g. Ray) and load them. Splits not asked for stay empty.
 
-    Splits not asked for stay empty.
-    A run whose simulation fails (e.g. diverges) is recorded in the cache as failed, left out of
-    its split and listed in ``ObstacleDataset.failed``; it is not tried again unless retry_failed.
+    A run whose simulation fails (e.g. diverges) is recorded in the cache as failed, with its
+    diagnosis, left out of its split and listed in ``ObstacleDataset.failed``; it is not tried
+    again unless retry_failed.
     """
     cache = data_path(config.cache_dir)
     cache.mkdir(parents=True, exist_ok=True)
@@ -253,44 +236,27 @@ def generate(
     bad = sorted(set(splits) - set(SPLITS))
     if bad:
         raise ValueError(f"splits must be among {SPLITS}, got {bad}")
-    jobs, where = [], {}
+    jobs, where = {}, {}
     for split in splits:
         for i, (b, d) in enumerate(pos[split]):
             seed = run_seed(config, split, i)
-            path = cache / f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
-            where[(split, i)] = path
-            if retry_failed:
-                _failure_path(path).unlink(missing_ok=True)
-            if not path.is_file() and not _failure_path(path).is_file():
-                jobs.append((config, float(b), float(d), seed, str(path)))
-    if jobs:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(jobs), desc=f"{config.scenario} runs", disable=not show_progress, unit="run")
-
-        def done(result):
-            bar.update()
-            if result[1] is not None:
-                bar.write(f"run {Path(result[0]).name} failed: {result[1]}")
-
-        if processes > 1 and len(jobs) > 1:
-            # fork keeps scenarios registered by the parent (tests register synthetic ones).
-            ctx = multiprocessing.get_context("fork")
-            with ctx.Pool(min(processes, len(jobs))) as pool:
-                for result in pool.imap_unordered(_job, jobs):
-                    done(result)
-        else:
-            for job in jobs:
-                done(_job(job))
-        bar.close()
+            name = f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
+            where[(split, i)] = name
+            jobs.setdefault(
+                name, Job(name, (config, float(b), float(d), seed), {"b": float(b), "d": float(d), "seed": seed})
+            )
+    result = run_sweep(
+        list(jobs.values()), _simulate_job, cache, executor=executor or LocalPool(max(1, processes)),
+        retry_failed=retry_failed, progress=show_progress, desc=f"{config.scenario} runs",
+    )  # fmt: skip
     runs, failed = {s: [] for s in SPLITS}, []
     for split in splits:
         for i in range(len(pos[split])):
-            path = where[(split, i)]
-            if path.is_file():
-                runs[split].append(load_run(path))
+            name = where[(split, i)]
+            if name in result.paths:
+                runs[split].append(load_run(result.paths[name]))
             else:
-                failed.append({"split": split, "index": i, **json.loads(_failure_path(path).read_text())})
+                failed.append({"split": split, "index": i, **result.failed[name]})
     (cache / "config.json").write_text(json.dumps(asdict(config), indent=1))
     return ObstacleDataset(config, runs["train"], runs["val"], runs["test"], failed)
 
@@ -365,14 +331,18 @@ def config_from_arguments(args) -> DatasetConfig:
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--small", action="store_true", help="the small test configuration")
-    parser.add_argument("--processes", type=int, default=2)
+    add_executor_arguments(parser)
     parser.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
     add_config_arguments(parser)
     args = parser.parse_args(argv)
     config = config_from_arguments(args)
     if args.small:
         config = small_config(scenario=config.scenario, cache_dir=config.cache_dir)
-    data = generate(config, processes=args.processes, retry_failed=args.retry_failed)
+    executor = executor_from_arguments(args)
+    try:
+        data = generate(config, retry_failed=args.retry_failed, executor=executor)
+    finally:
+        executor.close()
     print(json.dumps({s: len(data.split(s)) for s in SPLITS} | {"failed": data.failed, "cache": config.cache_dir}))
 
 

@@ -17,17 +17,18 @@ import hashlib
 import itertools
 import json
 import math
-import multiprocessing
 import os
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from fish_sensing import wake_cases
+from fish_sensing.data import artifact
+from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
+from fish_sensing.data.sweep import Job, failure_path, run_sweep
 from fish_sensing.wake_cases import DataCase
-from fish_sim.physics.panel.threads import single_blas_thread
 
 AMPLITUDES_DEG = (20.0, 30.0, 40.0)  # A [deg], eq. 4.2
 PERIODS = (1.5, 2.0, 2.5)  # T [s]
@@ -228,11 +229,12 @@ def _kutta_vertex(model) -> int:
 
 
 def _cache_path(cache_dir: Path, spec: RunSpec) -> Path:
-    return cache_dir / f"{spec.key}_s{spec.seed}.npz"
+    return cache_dir / _cache_name(spec)
 
 
-def _failure_path(path: Path) -> Path:
-    return path.with_suffix(".failed.json")
+def _cache_name(spec: RunSpec) -> str:
+    # The run's key and seed; the configuration's digest names the folder (see generate).
+    return f"{spec.key}_s{spec.seed}.npz"
 
 
 def _load_run(path: Path, spec: RunSpec) -> WakeRun:
@@ -241,22 +243,10 @@ def _load_run(path: Path, spec: RunSpec) -> WakeRun:
         return WakeRun(spec, f["t"], f["rates"], tuple(str(c) for c in f["channels"]), kv)
 
 
-def _simulate_and_cache(job):
-    """Worker: simulate one run and cache it; returns (spec, None) or (spec, reason) if it failed."""
-    spec, config, cache_dir = job
-    path = _cache_path(cache_dir, spec)
-    try:
-        with single_blas_thread():
-            run = simulate_run(spec, config)
-    except (ArithmeticError, ValueError, RuntimeError) as err:
-        # A diverged simulation leaves a record instead of data; generate(retry_failed=True) tries again.
-        reason = f"{type(err).__name__}: {err}"
-        _failure_path(path).write_text(json.dumps({"run": spec.key, "seed": spec.seed, "error": reason}))
-        return spec, reason
-    tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
-    np.savez(tmp, t=run.t, rates=run.rates, channels=np.array(run.channels), kutta_vertex=run.kutta_vertex)
-    os.replace(tmp, path)  # atomic: a killed generation never leaves a half-written run
-    return spec, None
+def _simulate_job(spec: RunSpec, config: DatasetConfig) -> dict[str, np.ndarray]:
+    """Sweep worker: one run as the arrays of its cache file (t [s], rates [rad/s], channels, kutta_vertex)."""
+    run = simulate_run(spec, config)
+    return {"t": run.t, "rates": run.rates, "channels": np.array(run.channels), "kutta_vertex": run.kutta_vertex}
 
 
 def default_cache_root() -> Path:
@@ -275,6 +265,8 @@ class WakeDataset:
     runs: list[WakeRun]
     failed: dict[str, str] = field(default_factory=dict)  # run key -> why its simulation failed
     lever_arm: float | None = None  # L of eq. 4.3 [m]; None: the configuration's
+    missing: list[str] = field(default_factory=list)  # run keys neither cached nor failed (simulate=False)
+    source: str = "cache"  # where the runs were read: "cache" (out/, simulated here) or the shipped file
 
     def __post_init__(self):
         self.strouhal_combos, self.strouhal_values = strouhal_classes(self.config, self.lever_arm)
@@ -316,64 +308,54 @@ def strouhal_classes(
     return tuple(combos[i] for i in order), tuple(st[i] for i in order)
 
 
+def cache_folder(config: DatasetConfig, cache_dir: Path | None = None) -> Path:
+    """The per-run cache of a configuration: <cache_dir or out/wake_dataset>/<scenario>_<digest>/."""
+    return Path(cache_dir or default_cache_root()) / f"{config.scenario}_{config.digest()}"
+
+
 def generate(
     config: DatasetConfig,
     cache_dir: Path | None = None,
     processes: int = 2,
     progress: bool = True,
     retry_failed: bool = False,
+    executor: Executor | None = None,
+    simulate: bool = True,
 ) -> WakeDataset:
-    """Simulate (or load from the cache) every run of config; ``processes`` workers in parallel.
+    """Simulate (or load from the cache) every run of config, through the sweep runner.
 
-    A run whose simulation failed is listed in ``WakeDataset.failed`` and not tried again unless
-    ``retry_failed``.
+    executor: where runs are simulated (default a local pool of ``processes`` workers; Ray:
+    ``data.executors.RayExecutor``). A run whose simulation failed is listed in
+    ``WakeDataset.failed`` and not tried again unless ``retry_failed``. ``simulate=False`` only
+    reads the cache (runs not cached are left out and listed in ``WakeDataset.missing``).
     """
-    cache_dir = Path(cache_dir or default_cache_root()) / f"{config.scenario}_{config.digest()}"
+    cache_dir = cache_folder(config, cache_dir)
     cache_dir.mkdir(parents=True, exist_ok=True)
     (cache_dir / "config.json").write_text(json.dumps(asdict(config), indent=1, default=str))
     specs = config.runs()
-    failed: dict[str, str] = {}
-    for s in specs:
-        record = _failure_path(_cache_path(cache_dir, s))
-        if record.is_file() and retry_failed:
-            record.unlink()
-        elif record.is_file():
-            failed[s.key] = json.loads(record.read_text())["error"]
-    todo = [s for s in specs if s.key not in failed and not _cache_path(cache_dir, s).is_file()]
-    if todo:
-        jobs = [(s, config, cache_dir) for s in todo]
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(total=len(todo), desc=f"{config.scenario} runs", unit="run")
-
-        def done(result):
-            spec, reason = result
-            if reason is not None:
-                failed[spec.key] = reason
-                print(f"run {spec.key} failed: {reason}", flush=True)
-            if bar is not None:
-                bar.update()
-
-        if processes <= 1 or len(todo) == 1:
-            for job in jobs:
-                done(_simulate_and_cache(job))
-        else:
-            # Import the scenario's physics before forking, so every worker runs the same code
-            # even if the sources change while the generation runs.
-            sc = _scenario(config)
-            sc.build(sc.validate(_scenario_values(todo[0], config)), 0)
-            # fork: the workers inherit the scenario registry (and any scenario a caller registered).
-            ctx = multiprocessing.get_context("fork")
-            with ctx.Pool(min(processes, len(todo))) as pool:
-                for result in pool.imap_unordered(_simulate_and_cache, jobs):
-                    done(result)
-        if bar is not None:
-            bar.close()
-    ok = [s for s in specs if s.key not in failed and _cache_path(cache_dir, s).is_file()]
+    jobs = [Job(_cache_name(s), (s, config), {"seed": s.seed}) for s in specs]
+    if executor is None:
+        executor = LocalPool(max(1, processes))
+    if simulate and isinstance(executor, LocalPool) and executor.processes > 1:
+        # Import the scenario's physics before forking, so every worker runs the same code even if
+        # the sources change while the generation runs (fork: the workers also inherit the scenario
+        # registry, with any scenario a caller registered).
+        sc = _scenario(config)
+        sc.build(sc.validate(_scenario_values(specs[0], config)), 0)
+    if simulate:
+        result = run_sweep(
+            jobs, _simulate_job, cache_dir, executor=executor, retry_failed=retry_failed,
+            progress=progress, desc=f"{config.scenario} runs",
+        )  # fmt: skip
+        paths, records = result.paths, result.failed
+    else:
+        paths = {j.name: cache_dir / j.name for j in jobs if (cache_dir / j.name).is_file()}
+        records = {j.name: json.loads(r.read_text()) for j in jobs if (r := failure_path(cache_dir / j.name)).is_file()}
+    failed = {s.key: records[_cache_name(s)]["error"] for s in specs if _cache_name(s) in records}
+    runs = [_load_run(paths[_cache_name(s)], s) for s in specs if _cache_name(s) in paths]
+    missing = [s.key for s in specs if _cache_name(s) not in paths and s.key not in failed]
     lever = _scenario_lever(config, cache_dir, specs[0])
-    return WakeDataset(config, [_load_run(_cache_path(cache_dir, s), s) for s in ok], failed, lever)
+    return WakeDataset(config, runs, failed, lever, missing)
 
 
 def _scenario_lever(config: DatasetConfig, cache_dir: Path, spec: RunSpec) -> float | None:
@@ -458,8 +440,157 @@ class CaseData:
         return np.where(sd > 0.0, sd, 1.0).astype(np.float32)
 
 
+# --- the shipped datasets (data/artifact.py): what training and evaluation read -----------------
+
+#: What a shipped wake dataset holds, with units (the manifest repeats them).
+SHIPPED_UNITS = {
+    "rates": "rad/s, float32 (runs, samples, channels): angular velocities at sample_rate",
+    "t": "s (samples,): sample times from the start of the simulation, the same for every run",
+    "channels": "names of the rates' channels (wake_cases.channels_of)",
+    "key": "run key (RunSpec.key)",
+    "A_deg": "deg",
+    "T": "s",
+    "u_inf": "m/s",
+    "D": "m",
+    "seed": "the run's model seed",
+    "kutta_vertex": "Kutta solves without a real root in the run (-1: not recorded)",
+}
+
+
+class NotShipped(LookupError):
+    """No shipped dataset holds this configuration (not shipped yet, or simulated with other settings)."""
+
+
+def shipped_dir() -> Path:
+    """fish_sensing/datasets/ in the package (committed files, installed with it)."""
+    return Path(__file__).resolve().parent / "datasets"
+
+
+def shipped_path(config: DatasetConfig, body_case: str, folder: Path | None = None) -> Path:
+    """<folder>/<scenario>_<body case>.npz: one shipped file per body case (their channels differ)."""
+    return Path(folder or shipped_dir()) / f"{config.scenario}_{body_case}.npz"
+
+
+def ship(
+    config: DatasetConfig, cache_dir: Path | None = None, folder: Path | None = None, command: str = ""
+) -> list[Path]:
+    """Write the shipped file and manifest of each body case of config from its per-run cache.
+
+    Nothing is simulated: every run must be cached (or recorded as failed; failures are listed in
+    the manifest). Only what training and evaluation read is kept: the rates as float32 (CaseData
+    reads them as float32, so the windows are the same to the bit). Returns the manifests' paths.
+    """
+    ds = generate(config, cache_dir, simulate=False, progress=False)
+    if ds.missing:
+        raise ValueError(
+            f"{len(ds.missing)} runs of the configuration are not in the cache {cache_folder(config, cache_dir)} "
+            f"(first: {ds.missing[:3]}); simulate them first (the same command without --ship)"
+        )
+    out = []
+    for bc in config.body_cases:
+        runs = ds.runs_of(bc)
+        if not runs:
+            raise ValueError(f"body case {bc!r}: no run of the configuration has data (all failed?)")
+        t = runs[0].t
+        if any(not np.array_equal(r.t, t) for r in runs):
+            raise ValueError(f"body case {bc!r}: the runs' sample times differ; cannot ship them as one array")
+        sub = replace(config, body_cases=(bc,))
+        arrays = {
+            "rates": np.stack([r.rates for r in runs]).astype(np.float32),
+            "t": np.asarray(t, dtype=np.float64),
+            "channels": np.array(runs[0].channels),
+            "key": np.array([r.spec.key for r in runs]),
+            "A_deg": np.array([r.spec.A_deg for r in runs]),
+            "T": np.array([r.spec.T for r in runs]),
+            "u_inf": np.array([r.spec.u_inf for r in runs]),
+            "D": np.array([r.spec.D for r in runs]),
+            "seed": np.array([r.spec.seed for r in runs], dtype=np.int64),
+            "kutta_vertex": np.array([r.kutta_vertex for r in runs], dtype=np.int64),
+        }
+        flags = (
+            f"--scenario {config.scenario} --body-cases {bc} --distances {' '.join(f'{d:g}' for d in config.distances)} "
+            f"--duration {config.duration:g} --transient {config.transient:g} --seed {config.seed}"
+        )
+        manifest = {
+            "name": f"{config.scenario}_{bc}",
+            "description": (
+                f"Wake classification (dissertation ch. 4, §4.2-4.3): angular velocities of the {bc} body case "
+                f"of the {config.scenario} scenario at {config.sample_rate:g} Hz, {config.duration:g} s per run after "
+                f"a {config.transient:g} s transient, one run per (A, T, u_inf, D) of the grid."
+            ),
+            "scenario": config.scenario,
+            "body_case": bc,
+            "parameters": asdict(sub),
+            "digest": sub.digest(),
+            "lever_arm": ds.lever_arm,
+            "seed": config.seed,
+            "runs": len(runs),
+            "failed": {k: v for k, v in ds.failed.items() if k.startswith(f"{bc}_")},
+            "command": f"python -m fish_sensing.wake_dataset {flags}",
+            "ship_command": command or f"python -m fish_sensing.wake_dataset {flags} --ship",
+            "cache": str(cache_folder(config, cache_dir)),
+        }
+        out.append(
+            artifact.write(shipped_path(config, bc, folder), arrays, manifest, SHIPPED_UNITS, Path(__file__).parent)
+        )
+    return out
+
+
+def load_shipped(config: DatasetConfig, folder: Path | None = None) -> WakeDataset:
+    """The runs of config from the shipped files (sha256 verified), as generate would give them.
+
+    NotShipped when a body case has no shipped file, or its file holds other settings (digest) or
+    lacks some run; artifact.ArtifactError when a shipped file is missing or altered.
+    """
+    runs, failed, lever, sources = [], {}, None, []
+    digest = config.digest()
+    wanted = config.runs()
+    for bc in config.body_cases:
+        path = shipped_path(config, bc, folder)
+        if not artifact.manifest_path(path).is_file():
+            raise NotShipped(f"no shipped dataset for body case {bc!r} ({path.name} is not in {path.parent})")
+        art = artifact.load(path)
+        m, a = art.manifest, art.arrays
+        if m.get("digest") != digest:
+            raise NotShipped(
+                f"{path.name} was simulated with other settings (digest {m.get('digest')}, this configuration {digest})"
+            )
+        index = {str(k): i for i, k in enumerate(a["key"])}
+        channels = tuple(str(c) for c in a["channels"])
+        for spec in (s for s in wanted if s.body_case == bc):
+            if spec.key in m.get("failed", {}):
+                failed[spec.key] = m["failed"][spec.key]
+                continue
+            if spec.key not in index or int(a["seed"][index[spec.key]]) != spec.seed:
+                raise NotShipped(f"{path.name} lacks run {spec.key} (seed {spec.seed})")
+            i = index[spec.key]
+            runs.append(WakeRun(spec, a["t"], a["rates"][i], channels, int(a["kutta_vertex"][i])))
+        lever = m.get("lever_arm") if lever is None else lever
+        sources.append(f"{path.name} (sha256 {m['sha256'][:12]})")
+    order = {s.key: i for i, s in enumerate(wanted)}
+    runs.sort(key=lambda r: order[r.spec.key])
+    return WakeDataset(config, runs, failed, lever, [], "shipped " + ", ".join(sources))
+
+
+def dataset(
+    config: DatasetConfig, cache_dir: Path | None = None, regenerate: bool = False, folder: Path | None = None, **kw
+) -> WakeDataset:
+    """The shipped runs of config unless ``regenerate`` or not shipped; else generate(config, cache_dir, **kw).
+
+    Why shipped first: the wakes are chaotic, so runs simulated on another CPU differ in detail from
+    the ones the shipped networks were trained and scored on; the shipped runs give the same numbers
+    everywhere.
+    """
+    if not regenerate:
+        try:
+            return load_shipped(config, folder)
+        except NotShipped as why:
+            print(f"wake_dataset: {why}; using the per-run cache instead (simulating the runs it lacks)", flush=True)
+    return generate(config, cache_dir, **kw)
+
+
 def _main(argv=None) -> int:
-    """Generate (or complete) the cached dataset of a configuration."""
+    """Generate (or complete) the cached dataset of a configuration; --ship writes its shipped files."""
     import argparse
     import time
 
@@ -470,9 +601,19 @@ def _main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=DatasetConfig.duration, help="recorded seconds per run")
     ap.add_argument("--transient", type=float, default=DatasetConfig.transient, help="discarded seconds")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--processes", type=int, default=2)
-    ap.add_argument("--cache", type=Path, default=None)
+    add_executor_arguments(ap)
+    ap.add_argument("--cache", type=Path, default=None, help="cache root (default out/wake_dataset)")
     ap.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
+    ap.add_argument(
+        "--ship",
+        nargs="?",
+        const=shipped_dir(),
+        default=None,
+        type=Path,
+        metavar="FOLDER",
+        help=f"simulate nothing: write the shipped file + manifest of each body case from the cache "
+        f"(into FOLDER, default {shipped_dir()})",
+    )
     args = ap.parse_args(argv)
     config = DatasetConfig(
         scenario=args.scenario,
@@ -482,8 +623,19 @@ def _main(argv=None) -> int:
         transient=args.transient,
         seed=args.seed,
     )
+    if args.ship is not None:
+        for m in ship(config, args.cache, args.ship):
+            meta = json.loads(m.read_text())
+            print(
+                f"shipped {m.parent / meta['file']}: {meta['runs']} runs, {meta['bytes']} bytes, sha256 {meta['sha256']}"
+            )
+        return 0
+    executor = executor_from_arguments(args)
     t0 = time.perf_counter()
-    ds = generate(config, args.cache, processes=args.processes, retry_failed=args.retry_failed)
+    try:
+        ds = generate(config, args.cache, retry_failed=args.retry_failed, executor=executor)
+    finally:
+        executor.close()
     print(f"{len(ds.runs)} runs ready, {len(ds.failed)} failed, {time.perf_counter() - t0:.0f} s")
     for key, why in ds.failed.items():
         print(f"  failed {key}: {why}")

@@ -1,0 +1,6 @@
+"""Dataset machinery shared by every dataset module (wake, obstacle, flow).
+
+``sweep``: parameter sets -> one simulation each -> a per-run cache (resumable, failures recorded).
+``executors``: where the runs execute (a local process pool, or Ray).
+``artifact``: the datasets shipped in the repository (compressed NPZ + manifest + sha256).
+"""

@@ -1,0 +1,190 @@
+"""Datasets shipped in the repository: a compressed NPZ file, a JSON manifest, sha256 verification.
+
+The data file is a plain NumPy ``.npz`` (a zip of ``.npy`` arrays, DEFLATE-compressed), which any
+scientist opens without this project: ``numpy.load("wake_tunnel_pinned.npz")``. It is written
+byte for byte deterministically (sorted members, fixed zip timestamps), so the same arrays give
+the same file and the same sha256 on every machine. Beside it, ``<name>.manifest.json`` says what
+the data are and how they were made: scenario and parameters, command, seed, code commit, package
+versions, machine, the arrays (shape, dtype, units) and the sha256 of the data file.
+
+``load`` checks the file against its manifest before reading a byte of it, and raises
+``ArtifactError`` naming the file when it is missing or altered.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import io
+import json
+import os
+import platform
+import subprocess
+import sys
+import zipfile
+from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+
+MANIFEST_SUFFIX = ".manifest.json"
+FORMAT = "npz (numpy.load; zip of .npy arrays, DEFLATE)"
+_ZIP_TIME = (1980, 1, 1, 0, 0, 0)  # the zip epoch: no build time in the bytes
+
+
+class ArtifactError(RuntimeError):
+    """A shipped dataset is missing, altered or inconsistent with its manifest."""
+
+
+@dataclass(frozen=True)
+class Artifact:
+    """A shipped dataset read back: its arrays, its manifest and the path of its data file."""
+
+    path: Path
+    arrays: dict[str, np.ndarray]
+    manifest: dict
+
+
+def manifest_path(data_path: str | os.PathLike) -> Path:
+    """``x.npz`` -> ``x.manifest.json``."""
+    p = Path(data_path)
+    return p.with_name(p.stem + MANIFEST_SUFFIX)
+
+
+def sha256_of(path: str | os.PathLike) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def npz_bytes(arrays: dict[str, np.ndarray]) -> bytes:
+    """The deterministic compressed .npz of ``arrays``: members in name order, fixed timestamps."""
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as z:
+        for name in sorted(arrays):
+            arr = np.asarray(arrays[name])
+            if arr.dtype == object:
+                raise ValueError(f"array {name!r} has dtype object; shipped data must open without pickle")
+            member = io.BytesIO()
+            np.lib.format.write_array(member, np.ascontiguousarray(arr), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=_ZIP_TIME)
+            info.compress_type = zipfile.ZIP_DEFLATED
+            info.external_attr = 0o644 << 16
+            z.writestr(info, member.getvalue(), compress_type=zipfile.ZIP_DEFLATED, compresslevel=9)
+    return buf.getvalue()
+
+
+def git_commit(repo: str | os.PathLike) -> str:
+    """HEAD of the repository holding ``repo`` ("+dirty" when tracked files differ), or "unknown"."""
+    try:
+        head = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True, check=True)
+        dirty = subprocess.run(
+            ["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no"], capture_output=True, text=True
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head.stdout.strip() + ("+dirty" if dirty.stdout.strip() else "")
+
+
+def package_versions(names=("numpy", "scipy", "torch", "ray", "tqdm")) -> dict[str, str | None]:
+    """Installed versions of the packages that shape the data (None: not installed)."""
+    from importlib import metadata
+
+    out = {"python": platform.python_version()}
+    for n in names:
+        try:
+            out[n] = metadata.version(n)
+        except metadata.PackageNotFoundError:
+            out[n] = None
+    return out
+
+
+def machine() -> dict[str, str]:
+    """Where the data were made: the CPU decides the chaotic runs' rounding (see the README)."""
+    cpu = platform.processor() or ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return {"host": platform.node(), "platform": platform.platform(), "cpu": cpu, "cpus": str(os.cpu_count())}
+
+
+def describe_arrays(arrays: dict[str, np.ndarray], units: dict[str, str] | None = None) -> dict[str, dict]:
+    units = units or {}
+    return {
+        k: {"shape": list(np.shape(v)), "dtype": str(np.asarray(v).dtype), "units": units.get(k, "")}
+        for k, v in sorted(arrays.items())
+    }
+
+
+def write(
+    path: str | os.PathLike,
+    arrays: dict[str, np.ndarray],
+    manifest: dict,
+    units: dict[str, str] | None = None,
+    repo: str | os.PathLike | None = None,
+) -> Path:
+    """Write ``path`` (.npz) and its manifest; returns the manifest's path.
+
+    manifest: what the dataset module knows (name, scenario, parameters, command, seed, runs ...);
+    the format, arrays, sha256, size, code commit, versions, machine and date are added here.
+    """
+    path = Path(path)
+    if path.suffix != ".npz":
+        raise ValueError(f"a shipped dataset is an .npz file, got {path}")
+    data = npz_bytes(arrays)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+    full = {
+        "file": path.name,
+        "format": FORMAT,
+        "sha256": hashlib.sha256(data).hexdigest(),
+        "bytes": len(data),
+        **manifest,
+        "arrays": describe_arrays(arrays, units),
+        "code_commit": git_commit(repo or path.parent),
+        "package_versions": package_versions(),
+        "machine": machine(),
+        "created": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
+        "command": manifest.get("command", " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])),
+    }
+    mpath = manifest_path(path)
+    mpath.write_text(json.dumps(full, indent=1, default=str) + "\n")
+    return mpath
+
+
+def verify(path: str | os.PathLike) -> dict:
+    """The manifest of ``path`` once the file is there and its sha256 matches; ArtifactError otherwise."""
+    path = Path(path)
+    mpath = manifest_path(path)
+    if not mpath.is_file():
+        raise ArtifactError(f"shipped dataset {path}: its manifest {mpath.name} is missing")
+    manifest = json.loads(mpath.read_text())
+    if not path.is_file():
+        raise ArtifactError(
+            f"shipped dataset {path} is missing (its manifest {mpath.name} names it; "
+            f"restore it with git checkout, or rebuild it: {manifest.get('ship_command', 'see the manifest')})"
+        )
+    digest = sha256_of(path)
+    if digest != manifest.get("sha256"):
+        raise ArtifactError(
+            f"shipped dataset {path} was altered: its sha256 is {digest}, its manifest {mpath.name} says "
+            f"{manifest.get('sha256')} (restore it with git checkout, or rebuild it and its manifest)"
+        )
+    return manifest
+
+
+def load(path: str | os.PathLike) -> Artifact:
+    """Verify ``path`` against its manifest, then read every array (no pickle)."""
+    path = Path(path)
+    manifest = verify(path)
+    with np.load(path, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    return Artifact(path, arrays, manifest)

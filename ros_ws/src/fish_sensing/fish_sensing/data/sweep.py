@@ -1,0 +1,181 @@
+"""The sweep runner of every dataset: parameter sets -> one simulation each -> a per-run cache.
+
+A dataset module turns its configuration into ``Job``s (a cache file name that encodes everything
+that determines the run, seed included, and the arguments of a module-level worker function that
+simulates it and returns its arrays). ``run_sweep`` simulates the jobs not cached yet on an
+executor (``executors.py``: a local process pool by default, or Ray), with a progress bar, and
+writes each result on this machine as one ``.npz`` per run, atomically (written to a temporary
+name, then renamed), so a killed sweep loses at most the runs in flight and resumes where it
+stopped. A run whose simulation fails (it diverged, a solve broke down) leaves a ``.failed.json``
+record with its diagnosis instead of data; it is listed in ``SweepResult.failed`` and simulated
+again only when asked (``retry_failed``). Any other exception is a bug and stops the sweep (the
+runs cached so far stay).
+
+Each run is simulated with one BLAS thread (``single_blas_thread``): the panel method's solves are
+small, and with several processes per core a threaded BLAS is tens of times slower; it also keeps
+a run's floating-point reductions, hence its bits, the same in every worker.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import socket
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from fish_sensing.data.executors import Executor, LocalPool
+from fish_sim.physics.panel.threads import single_blas_thread
+
+#: What a failed simulation raises: SimulationDiverged is a RuntimeError, numpy's LinAlgError a
+#: ValueError, non-finite checks raise FloatingPointError (an ArithmeticError).
+FAILURES = (ArithmeticError, ValueError, RuntimeError)
+
+
+@dataclass(frozen=True)
+class Job:
+    """One run of a sweep.
+
+    name: its cache file name (``.npz``, unique in the sweep, encodes what determines the run);
+    args: the worker's arguments, worker(*args), picklable; info: JSON-able facts about the run
+    (parameters, seed) copied into its failure record.
+    """
+
+    name: str
+    args: tuple
+    info: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """Cache files of the runs that have data, and failure records of those that failed, in job order."""
+
+    cache_dir: Path
+    paths: dict[str, Path]
+    failed: dict[str, dict]
+    simulated: tuple[str, ...]  # names of the runs this call simulated (or tried to)
+
+
+def failure_path(path: Path) -> Path:
+    """The failure record beside a run's cache file: ``<name>.failed.json``."""
+    return path.with_suffix(".failed.json")
+
+
+def attempt(worker: Callable[..., dict], name: str, args: tuple) -> tuple[str, dict | None, dict | None]:
+    """Run worker(*args) with one BLAS thread: (name, arrays, None), or (name, None, diagnosis) if it failed."""
+    t0 = time.perf_counter()
+    try:
+        with single_blas_thread():
+            arrays = worker(*args)
+    except FAILURES as err:
+        return name, None, diagnose(err, time.perf_counter() - t0)
+    return name, {k: np.asarray(v) for k, v in arrays.items()}, None
+
+
+def diagnose(err: BaseException, elapsed: float) -> dict:
+    """What a failure record says: the error, where it was raised, the traceback's end, host and time [s]."""
+    frames = traceback.extract_tb(err.__traceback__)
+    where = f"{Path(frames[-1].filename).name}:{frames[-1].lineno} in {frames[-1].name}" if frames else "unknown"
+    tb = traceback.format_exception(type(err), err, err.__traceback__)
+    return {
+        "error": f"{type(err).__name__}: {err}",
+        "diagnosis": {
+            "type": f"{type(err).__module__}.{type(err).__qualname__}",
+            "message": str(err),
+            "where": where,
+            "traceback": "".join(tb).splitlines()[-12:],
+            "host": socket.gethostname(),
+            "elapsed_s": round(elapsed, 3),
+        },
+    }
+
+
+def _write_atomic(path: Path, write: Callable[[Path], None]) -> None:
+    # A temporary name that no dataset reads, renamed over the target once complete: a kill leaves
+    # either the whole file or none (os.replace is atomic on one file system).
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def save_arrays(path: Path, arrays: dict, compress: bool = False) -> None:
+    """Write arrays as one .npz, atomically (np.savez_compressed when ``compress``)."""
+    save = np.savez_compressed if compress else np.savez
+
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:  # a file object: np.savez would append .npz to a bare name
+            save(f, **arrays)
+
+    _write_atomic(path, write)
+
+
+def _save_record(path: Path, record: dict) -> None:
+    _write_atomic(path, lambda tmp: tmp.write_text(json.dumps(record, indent=1, default=str)))
+
+
+def run_sweep(
+    jobs: Sequence[Job],
+    worker: Callable[..., dict],
+    cache_dir: str | os.PathLike,
+    *,
+    executor: Executor | None = None,
+    retry_failed: bool = False,
+    progress: bool = True,
+    desc: str = "runs",
+    compress: bool = False,
+) -> SweepResult:
+    """Simulate the jobs that have neither a cache file nor a failure record, and report every job.
+
+    worker: a module-level function (so the executor can send it to its workers) returning a dict
+    of arrays, written to ``cache_dir / job.name``. executor: default ``LocalPool(2)``.
+    retry_failed: delete the failure records of these jobs first, so their runs are tried again.
+    """
+    names = [j.name for j in jobs]
+    if len(set(names)) != len(names):
+        dup = sorted({n for n in names if names.count(n) > 1})
+        raise ValueError(f"run_sweep: job names must be unique, repeated: {dup[:5]}")
+    bad = [n for n in names if not n.endswith(".npz") or "/" in n or os.sep in n or n.startswith(".")]
+    if bad:
+        raise ValueError(f"run_sweep: job names must be plain file names ending in .npz, got {bad[:5]}")
+    cache_dir = Path(cache_dir)
+    cache_dir.mkdir(parents=True, exist_ok=True)
+    failed, todo = {}, []
+    for job in jobs:
+        path = cache_dir / job.name
+        record = failure_path(path)
+        if record.is_file() and retry_failed:
+            record.unlink()
+        if record.is_file():
+            failed[job.name] = json.loads(record.read_text())
+        elif not path.is_file():
+            todo.append(job)
+    if todo:
+        from tqdm import tqdm
+
+        executor = executor or LocalPool(2)
+        info = {j.name: j.info for j in todo}
+        bar = tqdm(total=len(todo), desc=f"{desc} [{executor.describe()}]", unit="run", disable=not progress)
+        try:
+            for name, arrays, failure in executor.map_unordered(attempt, [(worker, j.name, j.args) for j in todo]):
+                path = cache_dir / name
+                if failure is None:
+                    save_arrays(path, arrays, compress)
+                else:
+                    failed[name] = {"run": name, **info[name], **failure}
+                    _save_record(failure_path(path), failed[name])
+                    bar.write(f"run {name} failed: {failure['error']} ({failure['diagnosis']['where']})")
+                bar.update()
+        finally:
+            bar.close()
+    order = {n: i for i, n in enumerate(names)}
+    failed = dict(sorted(failed.items(), key=lambda kv: order[kv[0]]))
+    paths = {n: cache_dir / n for n in names if n not in failed and (cache_dir / n).is_file()}
+    return SweepResult(cache_dir, paths, failed, tuple(j.name for j in todo))
