@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
-from fish_sensing.data.sweep import Job, run_sweep
+from fish_sensing.data.sweep import Job, ensure_registered, run_sweep
 from fish_sensing.paths import data_path
 
 SPLITS = ("train", "val", "test")
@@ -205,8 +205,12 @@ def load_run(path: Path) -> Run:
         )
 
 
-def _simulate_job(config: DatasetConfig, b: float, d: float, seed: int) -> dict[str, np.ndarray]:
-    """Sweep worker: one run as the arrays of its cache file (SimulationDiverged etc. are recorded by the runner)."""
+def _simulate_job(config: DatasetConfig, b: float, d: float, seed: int, scenario=None) -> dict[str, np.ndarray]:
+    """Sweep worker: one run as the arrays of its cache file (SimulationDiverged etc. are recorded by the runner).
+
+    scenario: the driver's Scenario object, registered here if this process does not know its name.
+    """
+    ensure_registered(scenario)
     return run_arrays(simulate(config, b, d, seed))
 
 
@@ -236,6 +240,11 @@ def generate(
     bad = sorted(set(splits) - set(SPLITS))
     if bad:
         raise ValueError(f"splits must be among {SPLITS}, got {bad}")
+    from fish_sim import scenario as scenarios
+
+    executor = executor or LocalPool(max(1, processes))
+    # Workers that do not inherit this process's scenario registry (Ray) get the scenario itself.
+    sc = None if executor.inherits_registry else scenarios.get(config.scenario)
     jobs, where = {}, {}
     for split in splits:
         for i, (b, d) in enumerate(pos[split]):
@@ -243,10 +252,10 @@ def generate(
             name = f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
             where[(split, i)] = name
             jobs.setdefault(
-                name, Job(name, (config, float(b), float(d), seed), {"b": float(b), "d": float(d), "seed": seed})
+                name, Job(name, (config, float(b), float(d), seed, sc), {"b": float(b), "d": float(d), "seed": seed})
             )
     result = run_sweep(
-        list(jobs.values()), _simulate_job, cache, executor=executor or LocalPool(max(1, processes)),
+        list(jobs.values()), _simulate_job, cache, executor=executor,
         retry_failed=retry_failed, progress=show_progress, desc=f"{config.scenario} runs",
     )  # fmt: skip
     runs, failed = {s: [] for s in SPLITS}, []

@@ -27,7 +27,7 @@ import numpy as np
 from fish_sensing import wake_cases
 from fish_sensing.data import artifact
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
-from fish_sensing.data.sweep import Job, failure_path, run_sweep
+from fish_sensing.data.sweep import Job, ensure_registered, failure_path, run_sweep
 from fish_sensing.wake_cases import DataCase
 
 AMPLITUDES_DEG = (20.0, 30.0, 40.0)  # A [deg], eq. 4.2
@@ -243,8 +243,13 @@ def _load_run(path: Path, spec: RunSpec) -> WakeRun:
         return WakeRun(spec, f["t"], f["rates"], tuple(str(c) for c in f["channels"]), kv)
 
 
-def _simulate_job(spec: RunSpec, config: DatasetConfig) -> dict[str, np.ndarray]:
-    """Sweep worker: one run as the arrays of its cache file (t [s], rates [rad/s], channels, kutta_vertex)."""
+def _simulate_job(spec: RunSpec, config: DatasetConfig, scenario=None) -> dict[str, np.ndarray]:
+    """Sweep worker: one run as the arrays of its cache file (t [s], rates [rad/s], channels, kutta_vertex).
+
+    scenario: the driver's Scenario object, registered here if this process does not know its name
+    (a Ray worker does not inherit scenarios registered at run time, e.g. the tests' synthetic ones).
+    """
+    ensure_registered(scenario)
     run = simulate_run(spec, config)
     return {"t": run.t, "rates": run.rates, "channels": np.array(run.channels), "kutta_vertex": run.kutta_vertex}
 
@@ -333,15 +338,17 @@ def generate(
     cache_dir.mkdir(parents=True, exist_ok=True)
     (cache_dir / "config.json").write_text(json.dumps(asdict(config), indent=1, default=str))
     specs = config.runs()
-    jobs = [Job(_cache_name(s), (s, config), {"seed": s.seed}) for s in specs]
     if executor is None:
         executor = LocalPool(max(1, processes))
+    # Workers that do not inherit this process's scenario registry (Ray) get the scenario itself.
+    sc = None if not simulate or executor.inherits_registry else _scenario(config)
+    jobs = [Job(_cache_name(s), (s, config, sc), {"seed": s.seed}) for s in specs]
     if simulate and isinstance(executor, LocalPool) and executor.processes > 1:
         # Import the scenario's physics before forking, so every worker runs the same code even if
         # the sources change while the generation runs (fork: the workers also inherit the scenario
         # registry, with any scenario a caller registered).
-        sc = _scenario(config)
-        sc.build(sc.validate(_scenario_values(specs[0], config)), 0)
+        first = _scenario(config)
+        first.build(first.validate(_scenario_values(specs[0], config)), 0)
     if simulate:
         result = run_sweep(
             jobs, _simulate_job, cache_dir, executor=executor, retry_failed=retry_failed,

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import multiprocessing
 import os
+import sys
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 
@@ -43,6 +44,11 @@ class LocalPool:
                 f"LocalPool.start_method must be one of {multiprocessing.get_all_start_methods()}, got {start_method!r}"
             )
         self.processes, self.start_method = processes, start_method
+
+    @property
+    def inherits_registry(self) -> bool:
+        """Whether workers see what this process registered at run time (in-process, or forked)."""
+        return self.processes == 1 or self.start_method == "fork"
 
     def describe(self) -> str:
         return f"local pool of {self.processes} process{'es' if self.processes > 1 else ''}"
@@ -74,14 +80,15 @@ class _Star:
 class RayExecutor:
     """Tasks on Ray: the cluster at ``address`` (or RAY_ADDRESS), else a local instance started here.
 
-    A local instance gets ``num_cpus`` CPUs (None: all), no dashboard, and the source folders of
-    fish_sensing and fish_sim on its workers' PYTHONPATH; a remote cluster gets the two packages
+    A local instance gets ``num_cpus`` CPUs (None: all), no dashboard, and this process's sys.path
+    (the source folders of fish_sensing and fish_sim first) as its workers' PYTHONPATH; a remote cluster gets the two packages
     shipped as ``py_modules`` of the job's runtime environment, so its nodes need Ray, numpy and
     scipy but not this checkout. Each task asks for one CPU and is not retried by Ray (a failed
     run is the sweep runner's to record). ``close`` shuts Ray down only if this executor started it.
     """
 
     name = "ray"
+    inherits_registry = False  # fresh worker processes, maybe on other nodes
 
     def __init__(self, address: str | None = None, num_cpus: int | None = None, temp_dir: str | None = None):
         if num_cpus is not None and (not isinstance(num_cpus, int) or num_cpus < 1):
@@ -105,12 +112,14 @@ class RayExecutor:
                 log_to_driver=False,
             )
         else:
-            # Local workers import the same source tree as this process (no copy to ship).
-            paths = [str(p.parent) for p in package_dirs()]
+            # Local workers import what this process imports, from the same folders (no copy to ship):
+            # the packages' source trees, and e.g. the test modules that define synthetic scenarios.
+            paths = [str(p.parent) for p in package_dirs()] + [p for p in sys.path if p and os.path.isdir(p)]
             old = os.environ.get("PYTHONPATH")
             os.environ["PYTHONPATH"] = os.pathsep.join(paths + ([old] if old else []))
             try:
                 ray.init(
+                    address="local",  # a new instance, never a cluster some `ray start` left running
                     num_cpus=self.num_cpus,
                     include_dashboard=False,
                     log_to_driver=False,
@@ -173,4 +182,3 @@ def executor_from_arguments(args, start_method: str = "fork") -> Executor:
     if getattr(args, "ray", None) is not None or os.environ.get("RAY_ADDRESS"):
         return RayExecutor(args.ray or None)
     return LocalPool(args.processes, start_method)
-

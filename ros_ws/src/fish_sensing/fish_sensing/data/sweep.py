@@ -95,6 +95,22 @@ def diagnose(err: BaseException, elapsed: float) -> dict:
     }
 
 
+def ensure_registered(scenario) -> None:
+    """Register a fish_sim Scenario in this process unless its name is known here (None: nothing).
+
+    Dataset modules send the driver's Scenario object with each job: a forked worker knows it
+    already, a Ray worker (a fresh process, maybe on another node) learns it here.
+    """
+    if scenario is None:
+        return
+    from fish_sim import scenario as scenarios
+
+    try:
+        scenarios.get(scenario.name)
+    except ValueError:
+        scenarios.register(scenario)
+
+
 def _write_atomic(path: Path, write: Callable[[Path], None]) -> None:
     # A temporary name that no dataset reads, renamed over the target once complete: a kill leaves
     # either the whole file or none (os.replace is atomic on one file system).
