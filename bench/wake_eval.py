@@ -12,7 +12,12 @@ window (batch of 1, both networks).
     pip install --no-deps --target out/bench-site -r requirements/bench.txt
     python bench/wake_eval.py            # figures to out/figures/wake/, JSON as the last line
 
-The dataset is read from the cache under out/wake_dataset (generated again, slowly, if absent).
+The runs are read from the shipped files (fish_sensing/datasets/wake_tunnel_<body case>.npz,
+sha256 checked against their manifests), so every machine evaluates the same realisation of the
+chaotic wakes. A body case not shipped yet is read from this machine's per-run cache under
+out/wake_dataset if that holds all its runs (said so in the output), else it is not evaluated
+(``cases_not_evaluated_why`` says why). ``--regenerate`` evaluates on the per-run cache instead,
+simulating the runs it lacks through the sweep runner (``--processes N`` or ``--ray [ADDRESS]``).
 Without sktime in out/bench-site, ``minirocket_accuracy`` is null and the reason is printed.
 """
 
@@ -34,6 +39,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from fish_sensing import wake_cases, wake_classifier, wake_dataset  # noqa: E402
+from fish_sensing.data.executors import add_executor_arguments, executor_from_arguments  # noqa: E402
 from fish_sensing.wake_classifier import WakeClassifier  # noqa: E402
 from fish_sensing.wake_dataset import LABEL_NAMES, CaseData, DatasetConfig  # noqa: E402
 
@@ -42,14 +48,39 @@ BOUNDS = {"T": 0.99, "u_inf": 0.95, "A": 0.90, "St": 0.90}  # the issue's, for h
 UNITS = {"T": "s", "A": "deg", "u_inf": "m/s", "St": ""}
 
 
-def case_dataset(manifest: dict, case: str, cache: dict):
-    """The dataset a data case's networks were trained on (its manifest entry), generated or loaded once."""
+class CaseUnavailable(LookupError):
+    """A data case whose runs are neither shipped nor all in this machine's cache (and no --regenerate)."""
+
+
+def case_dataset(manifest: dict, case: str, cache: dict, regenerate: bool = False, executor=None):
+    """The dataset a data case's networks were trained on (its manifest entry), loaded once.
+
+    By default the shipped file (fish_sensing/datasets/, sha256 checked); a body case not shipped
+    yet falls back, with a message, to this machine's per-run cache when it holds every run, and is
+    otherwise unavailable (CaseUnavailable, nothing simulated). ``regenerate``: the sweep runner
+    on the per-run cache, simulating every run it lacks.
+    """
     entry = manifest["models"][f"{case}/{wake_classifier.PARAM_TASK}"]
     config = DatasetConfig.from_dict(entry["dataset"])
-    key = (config.digest(), config.body_cases, config.distances, entry.get("cache"))
+    root = Path(entry["cache"]) if entry.get("cache") else None
+    key = (config.digest(), config.body_cases, config.distances, entry.get("cache"), regenerate)
     if key not in cache:
-        root = Path(entry["cache"]) if entry.get("cache") else None
-        cache[key] = wake_dataset.generate(config, root, processes=2)
+        if regenerate:
+            cache[key] = wake_dataset.generate(config, root, executor=executor)
+        else:
+            try:
+                cache[key] = wake_dataset.load_shipped(config)
+            except wake_dataset.NotShipped as why:
+                ds = wake_dataset.generate(config, root, simulate=False, progress=False)
+                folder = wake_dataset.cache_folder(config, root)
+                if ds.missing:
+                    raise CaseUnavailable(
+                        f"{why}; the per-run cache {folder} lacks {len(ds.missing)} of its {len(config.runs())} runs "
+                        f"(--regenerate simulates them: python -m fish_sensing.wake_dataset --body-cases "
+                        f"{' '.join(config.body_cases)} --duration {config.duration:g} --transient {config.transient:g})"
+                    ) from None
+                print(f"{case}: {why}; evaluated on this machine's per-run cache {folder} instead", flush=True)
+                cache[key] = ds
     return cache[key], int(entry.get("test_per_run", 200))
 
 
@@ -179,7 +210,14 @@ def main(argv=None) -> int:
         choices=wake_cases.CASE_NAMES,
         help="data cases to evaluate (default all; fewer need fewer simulated body cases)",
     )
+    ap.add_argument(
+        "--regenerate",
+        action="store_true",
+        help="evaluate on the per-run cache under out/, simulating the runs it lacks, not on the shipped data",
+    )
+    add_executor_arguments(ap)
     args = ap.parse_args(argv)
+    executor = executor_from_arguments(args) if args.regenerate else None
     torch.set_num_threads(1)
     t_start = time.perf_counter()
     manifest = json.loads((args.models / "wake_manifest.json").read_text())
@@ -197,14 +235,19 @@ def main(argv=None) -> int:
     if args.no_minirocket:
         have_sktime, why = False, "--no-minirocket"
 
-    results, mini, timing, timing_case, case_data, described = {}, {}, None, None, {}, {}
+    results, mini, timing, timing_case, case_data, described, unavailable = {}, {}, None, None, {}, {}, {}
     for case in args.cases:
         try:
             clf = WakeClassifier.load(case, args.models)
         except FileNotFoundError as err:
             print(f"{case}: skipped ({err})", flush=True)
             continue
-        dataset, per_run = case_dataset(manifest, case, datasets)
+        try:
+            dataset, per_run = case_dataset(manifest, case, datasets, args.regenerate, executor)
+        except CaseUnavailable as why:
+            print(f"{case}: not evaluated: {why}", flush=True)
+            unavailable[case] = str(why)
+            continue
         data = CaseData(dataset, wake_cases.get(case))
         test = wake_classifier.report_windows(data, per_run, seed)
         case_data[case] = (data, test)
@@ -213,6 +256,7 @@ def main(argv=None) -> int:
             "distances": list(dataset.config.distances),
             "duration_s": dataset.config.duration,
             "test_windows_per_run": per_run,
+            "source": dataset.source,
         }
         probs = clf.predict_batch(test.x)
         acc = accuracy(probs, test.labels)
@@ -238,8 +282,10 @@ def main(argv=None) -> int:
     if not have_sktime:
         print(f"MiniRocket skipped: {why}", flush=True)
 
+    if executor is not None:
+        executor.close()
     args.figures.mkdir(parents=True, exist_ok=True)
-    figures = plot_confusions(results, datasets[next(iter(datasets))].label_values, args.figures)
+    figures = plot_confusions(results, next(iter(datasets.values())).label_values, args.figures) if results else []
     scatter = plot_network_scatter(manifest, args.figures)
     if scatter:
         figures.append(scatter)
@@ -254,10 +300,11 @@ def main(argv=None) -> int:
         "inference_ms_per_window": timing,
         "inference_data_case": timing_case,
     }
-    missing = [c for c in args.cases if c not in accuracy_out]
-    skipped = [c for c in wake_cases.CASE_NAMES if c not in args.cases]
+    missing = [c for c in args.cases if c not in accuracy_out and c not in unavailable]
+    skipped = [c for c in wake_cases.CASE_NAMES if c not in args.cases or c in unavailable]
     if skipped:
         report["cases_not_evaluated"] = skipped
+        report["cases_not_evaluated_why"] = {c: unavailable.get(c, "not asked for (--cases)") for c in skipped}
     if missing:
         report["cases_without_models"] = missing
     report["bounds_head_and_tail"] = None

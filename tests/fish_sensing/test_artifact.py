@@ -106,3 +106,44 @@ def test_what_is_not_shipped_says_why_and_the_loader_falls_back(scenario, tmp_pa
     path.write_bytes(path.read_bytes()[:-10])
     with pytest.raises(ArtifactError, match="altered"):
         wake_dataset.dataset(cfg, tmp_path / "cache", folder=tmp_path / "shipped")
+
+
+def test_the_shipped_lateral_line_gives_the_windows_of_the_cache(tmp_path):
+    from dataclasses import replace
+
+    from test_obstacle_synthetic import register_synthetic
+
+    from fish_sensing import obstacle_dataset as od
+
+    config = od.small_config(scenario=register_synthetic(), cache_dir=str(tmp_path / "cache"))
+    with pytest.raises(ValueError, match="not in the cache"):
+        od.ship(config, tmp_path / "shipped")  # nothing cached yet, and ship never simulates
+    assert not (tmp_path / "cache").exists()
+    cached = od.generate(config, processes=1, show_progress=False)
+    manifest = json.loads(od.ship(config, tmp_path / "shipped").read_text())
+    assert manifest["runs"] == {"train": 4, "val": 2, "test": 2} and manifest["seed"] == config.seed
+    assert manifest["arrays"]["test_pressure"] == {
+        "shape": [2, 1200, 10],
+        "dtype": "float64",
+        "units": od.SHIPPED_UNITS["{split}_pressure"],
+    }
+    shipped = od.load_shipped(
+        replace(config, cache_dir="elsewhere"), tmp_path / "shipped"
+    )  # the cache's place is not data
+    assert shipped.source.startswith("shipped ") and not shipped.failed
+    for split in od.SPLITS:
+        for a, b in zip(cached.split(split), shipped.split(split)):
+            assert (a.b, a.d, a.ambient) == (b.b, b.d, b.ambient)
+            np.testing.assert_array_equal(a.pressure, b.pressure)
+            np.testing.assert_array_equal(a.t, b.t)
+    s = od.Sampler()
+    w1, w2 = (s.sample(d.train, 40, np.random.default_rng(1)) for d in (cached, shipped))
+    np.testing.assert_array_equal(w1.pressure, w2.pressure)
+    with pytest.raises(od.NotShipped, match="other settings"):
+        od.load_shipped(replace(config, seed=5), tmp_path / "shipped")
+    path = od.shipped_path(config, tmp_path / "shipped")
+    data = bytearray(path.read_bytes())
+    data[100] ^= 1
+    path.write_bytes(bytes(data))
+    with pytest.raises(ArtifactError, match=f"{path.name} was altered"):
+        od.dataset(config, folder=tmp_path / "shipped")

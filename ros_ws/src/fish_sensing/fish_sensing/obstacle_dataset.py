@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fish_sensing.data import artifact
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
 from fish_sensing.data.sweep import Job, ensure_registered, run_sweep
 from fish_sensing.paths import data_path
@@ -96,6 +97,8 @@ class ObstacleDataset:
     val: list[Run]
     test: list[Run]
     failed: list[dict] = field(default_factory=list)  # runs whose simulation failed: split, index, b, d, error
+    missing: list[dict] = field(default_factory=list)  # runs neither cached nor failed (simulate=False): split, index
+    source: str = "cache"  # where the runs were read: "cache" (out/, simulated here) or the shipped file
 
     def split(self, name: str) -> list[Run]:
         if name not in SPLITS:
@@ -226,16 +229,17 @@ def generate(
     retry_failed: bool = False,
     splits: tuple[str, ...] = SPLITS,
     executor: Executor | None = None,
+    simulate: bool = True,
 ) -> ObstacleDataset:
     """Simulate the runs of `splits` not cached yet (sweep runner; a local pool of ``processes``
     workers unless ``executor``, e.g. Ray) and load them. Splits not asked for stay empty.
+    ``simulate=False`` only reads the cache (writing nothing); runs not there are listed in ``missing``.
 
     A run whose simulation fails (e.g. diverges) is recorded in the cache as failed, with its
     diagnosis, left out of its split and listed in ``ObstacleDataset.failed``; it is not tried
     again unless retry_failed.
     """
     cache = data_path(config.cache_dir)
-    cache.mkdir(parents=True, exist_ok=True)
     pos = positions(config)
     bad = sorted(set(splits) - set(SPLITS))
     if bad:
@@ -256,18 +260,154 @@ def generate(
             )
     result = run_sweep(
         list(jobs.values()), _simulate_job, cache, executor=executor,
-        retry_failed=retry_failed, progress=show_progress, desc=f"{config.scenario} runs",
+        retry_failed=retry_failed, progress=show_progress, desc=f"{config.scenario} runs", simulate=simulate,
     )  # fmt: skip
-    runs, failed = {s: [] for s in SPLITS}, []
+    runs, failed, missing = {s: [] for s in SPLITS}, [], []
     for split in splits:
         for i in range(len(pos[split])):
             name = where[(split, i)]
             if name in result.paths:
                 runs[split].append(load_run(result.paths[name]))
-            else:
+            elif name in result.failed:
                 failed.append({"split": split, "index": i, **result.failed[name]})
-    (cache / "config.json").write_text(json.dumps(asdict(config), indent=1))
-    return ObstacleDataset(config, runs["train"], runs["val"], runs["test"], failed)
+            else:
+                missing.append({"split": split, "index": i, "run": name})
+    if simulate:
+        (cache / "config.json").write_text(json.dumps(asdict(config), indent=1))
+    return ObstacleDataset(config, runs["train"], runs["val"], runs["test"], failed, missing)
+
+
+# --- the shipped dataset (data/artifact.py): the 40 Hz lateral line of every run -------------------
+
+SHIPPED_UNITS = {
+    "{split}_pressure": "Pa, absolute, float64 (runs, samples, sensors): the lateral line at sample_rate",
+    "{split}_t": "s (runs, samples): sample times",
+    "{split}_ambient": "Pa (runs,): ambient pressure (gauge = pressure - ambient)",
+    "{split}_b": "m (runs,): plate centre upstream of the pin",
+    "{split}_d": "m (runs,): plate offset",
+    "{split}_index": "(runs,): index of the run among the split's positions",
+    "{split}_sensor_positions": "m, body frame (runs, sensors, 2)",
+}
+
+
+class NotShipped(LookupError):
+    """No shipped dataset holds this configuration (not shipped yet, or simulated with other settings)."""
+
+
+def shipped_dir() -> Path:
+    """fish_sensing/datasets/ in the package (committed files, installed with it)."""
+    return Path(__file__).resolve().parent / "datasets"
+
+
+def shipped_path(config: DatasetConfig, folder: Path | None = None) -> Path:
+    return Path(folder or shipped_dir()) / f"{config.scenario}_lateral_line.npz"
+
+
+def _shipped_parameters(config: DatasetConfig) -> dict:
+    d = asdict(config)
+    d.pop("cache_dir")  # where the cache lies is not what the data are
+    return json.loads(json.dumps(d))  # tuples as lists, as the manifest reads back
+
+
+def ship(config: DatasetConfig, folder: Path | None = None) -> Path:
+    """Write the shipped file + manifest of config from its per-run cache (nothing is simulated).
+
+    The pressures are kept as the float64 the runs were cached with: the windows' DMD and the
+    estimators then see exactly the numbers they were trained and scored on. The foil's rate
+    (omega) is not shipped: neither training nor evaluation reads it.
+    """
+    data = generate(config, show_progress=False, simulate=False)
+    if data.missing:
+        raise ValueError(
+            f"{len(data.missing)} runs of the configuration are not in the cache {data_path(config.cache_dir)} "
+            f"(first: {data.missing[:2]}); simulate them first (the same command without --ship)"
+        )
+    pos = positions(config)
+    bad = {(f["split"], f["index"]) for f in data.failed}
+    arrays = {}
+    for split in SPLITS:
+        runs = data.split(split)
+        if not runs:
+            continue
+        arrays[f"{split}_pressure"] = np.stack([r.pressure for r in runs])
+        arrays[f"{split}_t"] = np.stack([r.t for r in runs])
+        arrays[f"{split}_ambient"] = np.array([r.ambient for r in runs])
+        arrays[f"{split}_b"] = np.array([r.b for r in runs])
+        arrays[f"{split}_d"] = np.array([r.d for r in runs])
+        arrays[f"{split}_index"] = np.array([i for i in range(len(pos[split])) if (split, i) not in bad])
+        arrays[f"{split}_sensor_positions"] = np.stack([r.sensor_positions for r in runs])
+    units = {k: SHIPPED_UNITS[k.replace(k.split("_")[0], "{split}", 1)] for k in arrays}
+    flags = (
+        f"--scenario {config.scenario} --duration {config.duration:g} --grid {config.grid} "
+        f"--n-val {config.n_val} --n-test {config.n_test}"
+    )
+    manifest = {
+        "name": f"{config.scenario}_lateral_line",
+        "description": (
+            f"Koopman obstacle localisation (dissertation ch. 5, §5.2.1): the {config.scenario} scenario's lateral "
+            f"line at {config.sample_rate:g} Hz for {config.duration:g} s per run, at the training grid and the "
+            "validation and test positions (b, d)."
+        ),
+        "scenario": config.scenario,
+        "parameters": _shipped_parameters(config),
+        "seed": config.seed,
+        "runs": {s: len(data.split(s)) for s in SPLITS},
+        "failed": [{k: f[k] for k in ("split", "index", "b", "d", "error") if k in f} for f in data.failed],
+        "command": f"python -m fish_sensing.obstacle_dataset {flags}",
+        "ship_command": f"python -m fish_sensing.obstacle_dataset {flags} --ship",
+        "cache": str(data_path(config.cache_dir)),
+    }
+    return artifact.write(shipped_path(config, folder), arrays, manifest, units, Path(__file__).parent)
+
+
+def load_shipped(config: DatasetConfig, folder: Path | None = None) -> ObstacleDataset:
+    """The runs of config from the shipped file (sha256 verified), as generate would give them.
+
+    NotShipped when there is no shipped file for the scenario or it holds other settings;
+    artifact.ArtifactError when the shipped file is missing or altered. The runs' omega is NaN
+    (not shipped).
+    """
+    path = shipped_path(config, folder)
+    if not artifact.manifest_path(path).is_file():
+        raise NotShipped(f"no shipped obstacle dataset ({path.name} is not in {path.parent})")
+    art = artifact.load(path)
+    if art.manifest.get("parameters") != _shipped_parameters(config):
+        raise NotShipped(f"{path.name} was simulated with other settings than this configuration")
+    a, runs = art.arrays, {s: [] for s in SPLITS}
+    for split in SPLITS:
+        if f"{split}_pressure" not in a:
+            continue
+        for k in range(len(a[f"{split}_b"])):
+            p = a[f"{split}_pressure"][k]
+            runs[split].append(
+                Run(
+                    float(a[f"{split}_b"][k]),
+                    float(a[f"{split}_d"][k]),
+                    a[f"{split}_t"][k],
+                    p,
+                    np.full(len(p), np.nan),
+                    a[f"{split}_sensor_positions"][k],
+                    float(a[f"{split}_ambient"][k]),
+                )
+            )
+    failed = list(art.manifest.get("failed", []))
+    source = f"shipped {path.name} (sha256 {art.manifest['sha256'][:12]})"
+    return ObstacleDataset(config, runs["train"], runs["val"], runs["test"], failed, [], source)
+
+
+def dataset(config: DatasetConfig, regenerate: bool = False, folder: Path | None = None, **kw) -> ObstacleDataset:
+    """The shipped runs of config unless ``regenerate`` or not shipped; else generate(config, **kw).
+
+    Shipped first because the wakes are chaotic: another CPU's simulation differs in detail.
+    """
+    if not regenerate:
+        try:
+            return load_shipped(config, folder)
+        except NotShipped as why:
+            print(
+                f"obstacle_dataset: {why}; using the per-run cache instead (simulating the runs it lacks)", flush=True
+            )
+    return generate(config, **kw)
 
 
 @dataclass(frozen=True)
@@ -342,11 +482,26 @@ def main(argv=None) -> None:
     parser.add_argument("--small", action="store_true", help="the small test configuration")
     add_executor_arguments(parser)
     parser.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
+    parser.add_argument(
+        "--ship",
+        nargs="?",
+        const=shipped_dir(),
+        default=None,
+        type=Path,
+        metavar="FOLDER",
+        help=f"simulate nothing: write the shipped file + manifest from the cache (default folder {shipped_dir()})",
+    )
     add_config_arguments(parser)
     args = parser.parse_args(argv)
     config = config_from_arguments(args)
     if args.small:
         config = small_config(scenario=config.scenario, cache_dir=config.cache_dir)
+    if args.ship is not None:
+        meta = json.loads(ship(config, args.ship).read_text())
+        print(
+            f"shipped {Path(args.ship) / meta['file']}: {meta['runs']}, {meta['bytes']} bytes, sha256 {meta['sha256']}"
+        )
+        return
     executor = executor_from_arguments(args)
     try:
         data = generate(config, retry_failed=args.retry_failed, executor=executor)

@@ -600,7 +600,8 @@ def _train_command(argv=None) -> int:
     import sys
 
     from fish_sensing import wake_cases
-    from fish_sensing.wake_dataset import DatasetConfig, generate, small_config
+    from fish_sensing.wake_dataset import DatasetConfig, small_config
+    from fish_sensing.wake_dataset import dataset as load_dataset
 
     ap = argparse.ArgumentParser(prog="python -m fish_sensing.wake_classifier", description=_train_command.__doc__)
     ap.add_argument("--cases", nargs="+", default=list(wake_cases.CASE_NAMES), choices=wake_cases.CASE_NAMES)
@@ -650,6 +651,11 @@ def _train_command(argv=None) -> int:
     ap.add_argument("--train-per-run", type=int, default=TrainConfig.train_per_run)
     ap.add_argument("--select-windows", type=int, default=TrainConfig.select_windows, help="ranking the K networks")
     ap.add_argument("--cache", type=Path, default=None, help="dataset cache folder (default out/wake_dataset)")
+    ap.add_argument(
+        "--regenerate",
+        action="store_true",
+        help="train on the per-run cache (simulating what it lacks), not on the shipped data of the configuration",
+    )
     ap.add_argument("--test-per-run", type=int, default=200)
     ap.add_argument("--out", type=Path, default=shipped_model_dir())
     ap.add_argument(
@@ -676,7 +682,8 @@ def _train_command(argv=None) -> int:
     manifest = read_manifest(manifest_path)
     command = "python -m fish_sensing.wake_classifier " + " ".join(argv if argv is not None else sys.argv[1:])
     t0 = time.perf_counter()
-    dataset = generate(ds_config, args.cache, processes=args.processes)
+    # the shipped runs when the configuration is shipped (the same on every machine), else the cache
+    dataset = load_dataset(ds_config, args.cache, regenerate=args.regenerate, processes=args.processes)
     gen_s = time.perf_counter() - t0
     cfg = TrainConfig(
         restarts=args.restarts,
@@ -711,6 +718,7 @@ def _train_command(argv=None) -> int:
                 "dataset": asdict(replace(ds_config, body_cases=(wake_cases.get(case).body_case,))),
                 "dataset_digest": ds_config.digest(),
                 "cache": str(args.cache) if args.cache else None,
+                "data_source": dataset.source,
                 "dataset_generation_seconds": round(gen_s, 1),
                 "train_config": asdict(cfg),
                 "test_per_run": args.test_per_run,

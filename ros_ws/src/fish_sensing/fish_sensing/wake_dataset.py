@@ -27,7 +27,7 @@ import numpy as np
 from fish_sensing import wake_cases
 from fish_sensing.data import artifact
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
-from fish_sensing.data.sweep import Job, ensure_registered, failure_path, run_sweep
+from fish_sensing.data.sweep import Job, ensure_registered, run_sweep
 from fish_sensing.wake_cases import DataCase
 
 AMPLITUDES_DEG = (20.0, 30.0, 40.0)  # A [deg], eq. 4.2
@@ -335,8 +335,9 @@ def generate(
     reads the cache (runs not cached are left out and listed in ``WakeDataset.missing``).
     """
     cache_dir = cache_folder(config, cache_dir)
-    cache_dir.mkdir(parents=True, exist_ok=True)
-    (cache_dir / "config.json").write_text(json.dumps(asdict(config), indent=1, default=str))
+    if simulate:  # reading only writes nothing (the cache may be someone else's)
+        cache_dir.mkdir(parents=True, exist_ok=True)
+        (cache_dir / "config.json").write_text(json.dumps(asdict(config), indent=1, default=str))
     specs = config.runs()
     if executor is None:
         executor = LocalPool(max(1, processes))
@@ -349,23 +350,19 @@ def generate(
         # registry, with any scenario a caller registered).
         first = _scenario(config)
         first.build(first.validate(_scenario_values(specs[0], config)), 0)
-    if simulate:
-        result = run_sweep(
-            jobs, _simulate_job, cache_dir, executor=executor, retry_failed=retry_failed,
-            progress=progress, desc=f"{config.scenario} runs",
-        )  # fmt: skip
-        paths, records = result.paths, result.failed
-    else:
-        paths = {j.name: cache_dir / j.name for j in jobs if (cache_dir / j.name).is_file()}
-        records = {j.name: json.loads(r.read_text()) for j in jobs if (r := failure_path(cache_dir / j.name)).is_file()}
+    result = run_sweep(
+        jobs, _simulate_job, cache_dir, executor=executor, retry_failed=retry_failed,
+        progress=progress, desc=f"{config.scenario} runs", simulate=simulate,
+    )  # fmt: skip
+    paths, records = result.paths, result.failed
     failed = {s.key: records[_cache_name(s)]["error"] for s in specs if _cache_name(s) in records}
     runs = [_load_run(paths[_cache_name(s)], s) for s in specs if _cache_name(s) in paths]
     missing = [s.key for s in specs if _cache_name(s) not in paths and s.key not in failed]
-    lever = _scenario_lever(config, cache_dir, specs[0])
+    lever = _scenario_lever(config, cache_dir, specs[0], write=simulate)
     return WakeDataset(config, runs, failed, lever, missing)
 
 
-def _scenario_lever(config: DatasetConfig, cache_dir: Path, spec: RunSpec) -> float | None:
+def _scenario_lever(config: DatasetConfig, cache_dir: Path, spec: RunSpec, write: bool = True) -> float | None:
     """L of eq. 4.3 as the scenario reports it in its ground truth ("lever"), cached beside the runs.
 
     The simulator's own St (ground_truth topic) then uses the same L as the labels.
@@ -381,7 +378,8 @@ def _scenario_lever(config: DatasetConfig, cache_dir: Path, spec: RunSpec) -> fl
             lever = float(truth.values[truth.names.index("lever")])
     except (ValueError, AttributeError, ArithmeticError, RuntimeError):
         lever = None
-    path.write_text(json.dumps({"lever": lever}))
+    if write:
+        path.write_text(json.dumps({"lever": lever}))
     return lever
 
 

@@ -100,7 +100,8 @@ class RayExecutor:
     def describe(self) -> str:
         return f"Ray at {self.address}" if self.address else "Ray (local instance)"
 
-    def _connect(self):
+    def start(self):
+        """Connect to the cluster, or start the local instance, unless Ray is running already; returns ray."""
         import ray
 
         if ray.is_initialized():
@@ -134,7 +135,7 @@ class RayExecutor:
         return ray
 
     def map_unordered(self, fn: Callable, items: Iterable[tuple]) -> Iterator:
-        ray = self._connect()
+        ray = self.start()
         remote = ray.remote(num_cpus=1, max_retries=0)(fn)
         pending = [remote.remote(*item) for item in items]
         while pending:

@@ -59,6 +59,7 @@ class SweepResult:
     paths: dict[str, Path]
     failed: dict[str, dict]
     simulated: tuple[str, ...]  # names of the runs this call simulated (or tried to)
+    missing: tuple[str, ...] = ()  # names neither cached nor failed (only with simulate=False)
 
 
 def failure_path(path: Path) -> Path:
@@ -147,12 +148,14 @@ def run_sweep(
     progress: bool = True,
     desc: str = "runs",
     compress: bool = False,
+    simulate: bool = True,
 ) -> SweepResult:
     """Simulate the jobs that have neither a cache file nor a failure record, and report every job.
 
     worker: a module-level function (so the executor can send it to its workers) returning a dict
     of arrays, written to ``cache_dir / job.name``. executor: default ``LocalPool(2)``.
     retry_failed: delete the failure records of these jobs first, so their runs are tried again.
+    simulate=False: only read what is there; the jobs without data are listed in ``missing``.
     """
     names = [j.name for j in jobs]
     if len(set(names)) != len(names):
@@ -162,7 +165,8 @@ def run_sweep(
     if bad:
         raise ValueError(f"run_sweep: job names must be plain file names ending in .npz, got {bad[:5]}")
     cache_dir = Path(cache_dir)
-    cache_dir.mkdir(parents=True, exist_ok=True)
+    if simulate:
+        cache_dir.mkdir(parents=True, exist_ok=True)
     failed, todo = {}, []
     for job in jobs:
         path = cache_dir / job.name
@@ -173,6 +177,10 @@ def run_sweep(
             failed[job.name] = json.loads(record.read_text())
         elif not path.is_file():
             todo.append(job)
+    if not simulate:
+        missing, todo = tuple(j.name for j in todo), []
+    else:
+        missing = ()
     if todo:
         from tqdm import tqdm
 
@@ -194,4 +202,4 @@ def run_sweep(
     order = {n: i for i, n in enumerate(names)}
     failed = dict(sorted(failed.items(), key=lambda kv: order[kv[0]]))
     paths = {n: cache_dir / n for n in names if n not in failed and (cache_dir / n).is_file()}
-    return SweepResult(cache_dir, paths, failed, tuple(j.name for j in todo))
+    return SweepResult(cache_dir, paths, failed, tuple(j.name for j in todo), missing)
