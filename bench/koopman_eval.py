@@ -34,13 +34,13 @@ ROOT = Path(__file__).resolve().parents[1]
 try:
     from fish_sensing import dmd
     from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, generate
+    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 except ImportError:  # no colcon overlay sourced: use the source tree
     for pkg in ("fish_sensing", "fish_sim"):
         sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
     from fish_sensing import dmd
     from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, generate
+    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 
 SEED_MSE = {"time_cnn": 0.0393, "direct_mode": 0.0340, "mode_kernel": 0.0325, "spectral_image": 0.0343}
 LABELS = {
@@ -198,6 +198,11 @@ def main(argv=None) -> dict:
     parser.add_argument("--curves", default=None, help=f"training curves (Fig. 5.8); default: {oe.CURVES_FILE} in --models")
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument(
+        "--regenerate",
+        action="store_true",
+        help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
+    )
+    parser.add_argument(
         "--field", action="store_true", help="also simulate b = 8.15, d = 0.18 with field sampling (Fig. 5.5 field)"
     )
     parser.add_argument("--field-duration", type=float, default=25.0, help="[s]; snapshots from 10 s on")
@@ -206,7 +211,7 @@ def main(argv=None) -> dict:
 
     config = config_from_arguments(args)
     t0 = time.monotonic()
-    data = generate(config, processes=args.processes)
+    data = dataset(config, args.regenerate, processes=args.processes)
     t_data = time.monotonic() - t0
     sampler = Sampler()
     test = oe.testing_windows(data, sampler)

@@ -44,13 +44,13 @@ ROOT = Path(__file__).resolve().parents[1]
 try:
     from fish_sensing import dmd
     from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, generate
+    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 except ImportError:  # no colcon overlay sourced: use the source tree
     for pkg in ("fish_sensing", "fish_sim"):
         sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
     from fish_sensing import dmd
     from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, generate
+    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 
 
 def mean_shapes(windows: np.ndarray) -> np.ndarray:
@@ -102,6 +102,11 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_config_arguments(ap)
     ap.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
+    ap.add_argument(
+        "--regenerate",
+        action="store_true",
+        help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
+    )
     ap.add_argument("--trees", type=int, default=200)
     ap.add_argument("--cnn-runs", type=int, default=3, help="Time-CNN runs per input (0: skip)")
     ap.add_argument("--cnn-max-epochs", type=int, default=250)
@@ -122,7 +127,7 @@ def main(argv=None) -> None:
         sys.exit(f"scikit-learn not importable ({err}); see requirements/bench.txt")
     t0 = time.perf_counter()
     splits = ("train", "val", "test") if args.cnn_runs else ("train", "test")
-    data = generate(config_from_arguments(args), processes=args.processes, splits=splits)
+    data = dataset(config_from_arguments(args), args.regenerate, processes=args.processes, splits=splits)
     sampler = Sampler()
     train = sampler.sample(data.train, 3600, np.random.default_rng(0))
     test = oe.testing_windows(data, sampler)

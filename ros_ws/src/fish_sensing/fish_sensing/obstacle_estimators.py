@@ -40,7 +40,7 @@ from fish_sensing.obstacle_dataset import (
     Windows,
     add_config_arguments,
     config_from_arguments,
-    generate,
+    dataset,
 )
 
 KINDS = ("time_cnn", "direct_mode", "mode_kernel", "spectral_image")
@@ -504,6 +504,11 @@ def main(argv=None) -> None:
     add_config_arguments(parser)
     parser.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
     parser.add_argument(
+        "--regenerate",
+        action="store_true",
+        help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
+    )
+    parser.add_argument(
         "--curves", default=None, help=f"validation curves (Fig. 5.8); default: {CURVES_FILE} in --out"
     )
     parser.add_argument("--no-score", action="store_true", help="train on T and V only; score on E later")
@@ -524,12 +529,13 @@ def main(argv=None) -> None:
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     if args.score_only:
         # The training runs are needed for the baseline (their mean position).
-        _score(out, kinds, generate(dconfig, processes=args.processes, splits=("train", "test")), manifest)
+        data = dataset(dconfig, args.regenerate, processes=args.processes, splits=("train", "test"))
+        _score(out, kinds, data, manifest)
         manifest["score_command"] = command
         manifest_path.write_text(json.dumps(manifest, indent=1) + "\n")
         return
     splits = ("train", "val") if args.no_score else ("train", "val", "test")
-    data = generate(dconfig, processes=args.processes, splits=splits)
+    data = dataset(dconfig, args.regenerate, processes=args.processes, splits=splits)
     curves = {}
     for kind in kinds:
         res = train(kind, data, config, log=lambda s: print(s, file=sys.stderr, flush=True))
