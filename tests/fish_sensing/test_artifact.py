@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,10 +14,27 @@ from fish_sensing.data import artifact
 from fish_sensing.data.artifact import ArtifactError
 from fish_sensing.wake_dataset import CaseData, NotShipped, small_config
 
+SHIPPED = sorted(Path(wake_dataset.shipped_dir()).glob("*" + artifact.MANIFEST_SUFFIX))
+
 
 @pytest.fixture(scope="module")
 def scenario():
     return register()
+
+
+@pytest.mark.parametrize("manifest", SHIPPED, ids=[p.name for p in SHIPPED])
+def test_each_shipped_dataset_is_the_file_its_manifest_describes(manifest):
+    meta = json.loads(manifest.read_text())
+    path = manifest.with_name(meta["file"])
+    assert artifact.verify(path) == meta and path.stat().st_size == meta["bytes"]
+    with np.load(path, allow_pickle=False) as z:
+        assert sorted(z.files) == sorted(meta["arrays"])
+        for name, desc in meta["arrays"].items():
+            assert list(z[name].shape) == desc["shape"] and str(z[name].dtype) == desc["dtype"]
+    for field in ("scenario", "parameters", "command", "seed", "code_commit", "package_versions", "machine"):
+        assert meta[field] not in (None, "", {}), field
+    total = sum(p.stat().st_size for p in Path(wake_dataset.shipped_dir()).iterdir() if p.is_file())
+    assert total < 60e6  # all shipped data stay under 60 MB
 
 
 def test_the_file_is_plain_numpy_and_the_same_bytes_for_the_same_arrays(tmp_path):
