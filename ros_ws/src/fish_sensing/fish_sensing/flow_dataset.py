@@ -18,7 +18,9 @@ points inside a body give NaN (they are dropped later, ``flow_modes.field_mask``
 parallel (2 processes by default), cached as one .npz per run under ``out/`` (named by a hash of all that
 determines it) and seeded.
 
-    python -m fish_sensing.flow_dataset [--case free|forced|both] [--small] [--processes 2]
+The field data are not shipped (tens of MB per case); they stay regenerable through the sweep runner.
+
+    python -m fish_sensing.flow_dataset [--case free|forced|both] [--small] [--processes 2 | --ray [ADDRESS]]
 """
 
 from __future__ import annotations

@@ -11,7 +11,11 @@ Only the registry API is used (``validate``, ``build``, ``step``, ``lateral_line
 ``kinematics``), so any scenario with parameters b and d and a lateral line can stand in, e.g. a
 small synthetic one in the tests.
 
-    python -m fish_sensing.obstacle_dataset [--small] [--processes 2] [--cache out/datasets/obstacle]
+The runs go through the sweep runner (``data/sweep.py``); ``--ship`` writes the lateral line of
+every run into the shipped file ``datasets/<scenario>_lateral_line.npz``, which ``dataset`` and
+``load_shipped`` read back (sha256 verified).
+
+    python -m fish_sensing.obstacle_dataset [--small] [--processes 2 | --ray [ADDRESS]] [--cache out/datasets/obstacle] [--ship]
 """
 
 from __future__ import annotations

@@ -3,9 +3,12 @@
 Every combination of the upstream foil's pitching amplitude A, period T, the tunnel speed u_inf
 (eq. 4.2) and the distance D, for each body case, is run through the scenario registry
 (``fish_sim.scenario.get(...).build(values, seed)``) and the body's angular velocities [rad/s]
-are sampled at 30 Hz for ``duration`` seconds after a ``transient``. Runs are simulated in
-parallel, cached one file per run under ``out/``, and seeded from the configuration seed and the
-run's parameters, so a run has the same data whichever subset of the grid is generated.
+are sampled at 30 Hz for ``duration`` seconds after a ``transient``. Runs are simulated by the
+sweep runner (``data/sweep.py``: a local pool, or Ray with ``--ray``), cached one file per run
+under ``out/``, and seeded from the configuration seed and the run's parameters, so a run has the
+same data whichever subset of the grid is generated. ``--ship`` writes what training and
+evaluation read into the shipped file ``datasets/<scenario>_<body case>.npz`` (``data/artifact.py``),
+which ``dataset``/``load_shipped`` read back, sha256 verified.
 
 The split of §4.3 is in time: the first 70 % of each run trains, the next 20 % tests and the last
 10 % validates; 5 s windows (150 samples) are drawn at random, overlapping, inside one part only.

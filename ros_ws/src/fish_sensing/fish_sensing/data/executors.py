@@ -106,6 +106,8 @@ class RayExecutor:
 
         if ray.is_initialized():
             return ray
+        # No usage report to Ray's servers: CI and clusters here are offline, and nobody asked for it.
+        os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
         if self.address:
             ray.init(
                 address=self.address,
