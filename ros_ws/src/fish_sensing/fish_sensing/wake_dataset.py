@@ -346,7 +346,7 @@ def generate(
         executor = LocalPool(max(1, processes))
     # Workers that do not inherit this process's scenario registry (Ray) get the scenario itself.
     sc = None if not simulate or executor.inherits_registry else _scenario(config)
-    jobs = [Job(_cache_name(s), (s, config, sc), {"seed": s.seed}) for s in specs]
+    jobs = [Job(_cache_name(s), (s, config, sc), {"key": s.key, **asdict(s)}) for s in specs]
     if simulate and isinstance(executor, LocalPool) and executor.processes > 1:
         # Import the scenario's physics before forking, so every worker runs the same code even if
         # the sources change while the generation runs (fork: the workers also inherit the scenario
