@@ -244,9 +244,9 @@ def main(argv=None) -> int:
             continue
         try:
             dataset, per_run = case_dataset(manifest, case, datasets, args.regenerate, executor)
-        except CaseUnavailable as why:
-            print(f"{case}: not evaluated: {why}", flush=True)
-            unavailable[case] = str(why)
+        except CaseUnavailable as err:  # not `why`: that name holds the MiniRocket reason
+            print(f"{case}: not evaluated: {err}", flush=True)
+            unavailable[case] = str(err)
             continue
         data = CaseData(dataset, wake_cases.get(case))
         test = wake_classifier.report_windows(data, per_run, seed)
