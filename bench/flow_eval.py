@@ -13,7 +13,9 @@ modes of the same windows) does the same. Reported per case (keys ``free``, ``fo
                                                    over a run can do, so what a map of the flow's
                                                    regime could gain over the mean answer
 and figures like Figs. 6.9-6.12 under out/figures/flow/ (true vs reconstructed pressure and u at
-t0, t0 + 10, t0 + 20). The datasets are generated (and cached under out/datasets/flow/) if missing.
+t0, t0 + 10, t0 + 20). The datasets are generated (and cached under out/datasets/flow/) if missing:
+unlike the wake and obstacle data, the field data of chapter 6 are not shipped (tens of MB per case),
+so on another machine they are simulated again and the chaotic runs differ in detail.
 Last line: one JSON object.
 
 Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/flow_eval.py [--case free|forced|both] [--models DIR]
