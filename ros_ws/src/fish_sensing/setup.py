@@ -13,7 +13,7 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
     ],
-    package_data={"": ["*.yaml", "*.pt", "*.json"]},
+    package_data={"": ["*.yaml", "*.pt", "*.json", "*.npz"]},
     install_requires=["setuptools"],
     zip_safe=False,
     maintainer="Fish robot maintainers",
