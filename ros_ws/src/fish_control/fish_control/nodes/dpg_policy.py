@@ -19,7 +19,7 @@ from rclpy.qos import qos_profile_sensor_data
 
 from fish_control.policy import TorquePolicy
 from fish_msgs.msg import BodyKinematics, PursuitTarget, TorqueCommand
-from fish_sim.nodes.common import float_param, spin_node, text_param
+from fish_sim.nodes.common import ThrottledWarnings, float_param, spin_node, text_param
 
 TRIGGERS = ("timer", "pursuit")
 
@@ -29,6 +29,7 @@ class DpgPolicyNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("dpg_policy", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        self.warn = ThrottledWarnings(self)
         self.declare_parameter(
             "model_path",
             "",
@@ -108,7 +109,7 @@ class DpgPolicyNode(Node):
             self.stats["failsafe"] += 1
             reason = reason or f"non-finite torque {torque}"
             torque = 0.0
-            self.get_logger().warn(f"zero torque: {reason}", throttle_duration_sec=2.0)
+            self.warn(reason, f"zero torque: {reason}")
         self.last_reason = reason
         msg = TorqueCommand()
         msg.header.stamp = self.get_clock().now().to_msg()

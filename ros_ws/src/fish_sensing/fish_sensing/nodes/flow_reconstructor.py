@@ -29,7 +29,7 @@ from sensor_msgs.msg import Image
 from fish_msgs.msg import LateralLine
 from fish_sensing.flow_map import FlowMap, model_path, shipped_folder
 from fish_sensing.flow_reconstruction import Reconstructor
-from fish_sim.nodes.common import spin_node
+from fish_sim.nodes.common import ThrottledWarnings, spin_node
 
 ENCODINGS = ("rgb8", "32FC1")
 FIELDS = ("pressure", "u", "v")
@@ -67,6 +67,7 @@ class FlowReconstructorNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("flow_reconstructor", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        self.warn = ThrottledWarnings(self)
         self.declare_parameter(
             "model_path",
             "",
@@ -128,11 +129,7 @@ class FlowReconstructorNode(Node):
         self.stats["refused"] += 1
         self.window.clear()
         self.last_t = None
-        self.get_logger().warn(
-            f"refused lateral-line sample at t={t:.3f} s: {why}; the window restarts "
-            f"(refused so far: {self.stats['refused']})",
-            throttle_duration_sec=1.0,
-        )
+        self.warn("sample refused", f"refused lateral-line sample at t={t:.3f} s: {why}; the window restarts")
 
     def _on_lateral_line(self, msg: LateralLine) -> None:
         self.stats["received"] += 1
@@ -145,9 +142,9 @@ class FlowReconstructorNode(Node):
         if self.last_t is not None and abs((t - self.last_t) - self.rec.dt) > 0.25 * self.rec.dt:
             gap = t - self.last_t
             self.window.clear()
-            self.get_logger().warn(
+            self.warn(
+                "interval",
                 f"lateral-line interval {gap:.4f} s at t={t:.3f} s, the map expects {self.rec.dt:.4f} s; window restarts",
-                throttle_duration_sec=1.0,
             )
         self.last_t = t
         self.ambient = float(msg.ambient_pressure)
@@ -162,7 +159,7 @@ class FlowReconstructorNode(Node):
             fields = self.rec.fields(f)
         except (ValueError, np.linalg.LinAlgError) as err:
             self.stats["failed"] += 1
-            self.get_logger().warn(f"no reconstruction at t={t:.3f} s: {err}", throttle_duration_sec=1.0)
+            self.warn("no reconstruction", f"no reconstruction at t={t:.3f} s: {err}")
             return
         for name, grid, rng in (
             ("pressure", fields.pressure[..., 0], self.get_parameter("pressure_range").value),

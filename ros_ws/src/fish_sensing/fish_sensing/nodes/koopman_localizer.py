@@ -23,7 +23,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fish_msgs.msg import LateralLine, ObstacleEstimate
 from fish_sensing.obstacle_estimators import ObstacleEstimator, OnlineLocalizer, model_path, shipped_folder
-from fish_sim.nodes.common import spin_node
+from fish_sim.nodes.common import ThrottledWarnings, spin_node
 
 
 def float_param(description: str, lo: float, hi: float) -> ParameterDescriptor:
@@ -58,6 +58,7 @@ class KoopmanLocalizerNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("koopman_localizer", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        self.warn = ThrottledWarnings(self)
         self.declare_parameter(
             "model_path",
             "",
@@ -122,17 +123,13 @@ class KoopmanLocalizerNode(Node):
             est = self.localizer.push(t, msg.pressure, msg.ambient_pressure, msg.sample_rate)
         except ValueError as err:
             self.stats["refused"] += 1
-            self.get_logger().warn(
-                f"refused lateral-line sample at t={t:.3f} s: {err}; the window restarts "
-                f"(refused so far: {self.stats['refused']})",
-                throttle_duration_sec=1.0,
-            )
+            self.warn("sample refused", f"refused lateral-line sample at t={t:.3f} s: {err}; the window restarts")
             return
         if est is None:
             return
         if not (math.isfinite(est.b) and math.isfinite(est.d)):
             self.stats["failed"] += 1
-            self.get_logger().warn(f"non-finite estimate at t={t:.3f} s; not published", throttle_duration_sec=1.0)
+            self.warn("non-finite estimate", f"non-finite estimate at t={t:.3f} s; not published")
             return
         out = ObstacleEstimate()
         out.header.stamp = stamp(est.t)

@@ -23,7 +23,7 @@ from fish_msgs.msg import BodyKinematics, WakeEstimate
 from fish_sensing import wake_cases
 from fish_sensing.wake_classifier import WakeClassifier
 from fish_sensing.wake_window import Added, SampleWindow
-from fish_sim.nodes.common import spin_node
+from fish_sim.nodes.common import ThrottledWarnings, spin_node
 
 SOURCES = ("kinematics", "joint_states")
 # The robot's own configuration: head and passive tail, both angular velocities (the best case of §4.4).
@@ -82,6 +82,7 @@ class WakeClassifierNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("wake_classifier", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        self.warn = ThrottledWarnings(self)
         self.declare_parameter(
             "data_case", DEFAULT_CASE, _text_param(f"signals classified: one of {list(wake_cases.CASE_NAMES)}")
         )
@@ -159,18 +160,15 @@ class WakeClassifierNode(Node):
         self.received += 1
         if values is None:
             self.counts_missing += 1
-            self.get_logger().warn(
+            self.warn(
+                "channels missing",
                 f"message lacks the channels {list(self.case.channels)} of data case {self.case.name}; ignored",
-                throttle_duration_sec=5.0,
             )
             return
         result = self.window.add(t, values)
         self.counts[result] += 1
         if result is Added.REFUSED_NONFINITE:
-            self.get_logger().warn(
-                f"refused a non-finite sample at t={t:.3f} s ({self.counts[result]} so far); the window keeps going",
-                throttle_duration_sec=5.0,
-            )
+            self.warn("non-finite sample", f"refused a non-finite sample at t={t:.3f} s; the window keeps going")
             return
         if result in (Added.RESTARTED_GAP, Added.RESTARTED_JUMP):
             self.last_published = None

@@ -1,4 +1,4 @@
-"""Small helpers shared by the rclpy adapters: time stamps, parameter descriptors, main()."""
+"""Small helpers shared by the rclpy adapters: time stamps, parameter descriptors, warnings, main()."""
 
 from __future__ import annotations
 
@@ -8,6 +8,8 @@ import rclpy
 from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.executors import ExternalShutdownException
+
+from fish_sim.throttle import WarningThrottle
 
 
 def stamp(t: float) -> Time:
@@ -44,6 +46,27 @@ def int_param(description: str, lo: int, hi: int, read_only: bool = False) -> Pa
 
 def text_param(description: str, read_only: bool = False) -> ParameterDescriptor:
     return ParameterDescriptor(description=description, read_only=read_only)
+
+
+class ThrottledWarnings:
+    """A node's repeated warnings, each cause said once per period [s] with its count so far.
+
+    ``log`` defaults to the node's logger; tests pass a list's append to read what was said.
+    """
+
+    def __init__(self, node, period: float = 1.0, log=None, clock=None):
+        self.throttle = WarningThrottle(period) if clock is None else WarningThrottle(period, clock)
+        self.log = log or node.get_logger().warning
+
+    def __call__(self, cause: str, text: str) -> bool:
+        """Count cause; log text (with the count) when due. True when it was logged."""
+        line = self.throttle(cause, text)
+        if line is not None:
+            self.log(line)
+        return line is not None
+
+    def count(self, cause: str) -> int:
+        return self.throttle.count(cause)
 
 
 def spin_node(node_factory, args=None) -> None:
