@@ -120,3 +120,27 @@ def test_builtin_paths_have_a_speed_change_midway():
         assert change == pytest.approx(0.5 * p.length, rel=0.02)
     with pytest.raises(ValueError, match="unknown path"):
         paths.builtin("spiral")
+
+
+@pytest.mark.parametrize(
+    "x, y", [(1.7e308, 1.7e308), (-1.7e308, 1.7e308), (math.inf, 0.0), (0.0, -math.inf), (math.nan, 0.0)]
+)
+def test_a_pose_whose_distances_overflow_is_refused_and_the_target_kept(x, y):
+    pp = PurePursuit(paths.RefPath(np.array([[0.0, 0.0], [5.0, 5.0], [10.0, 0.0]]), np.ones(3)), 1.0)
+    pp.update(4.5, 4.5, 0.0)
+    before = pp.index
+    with pytest.raises(ValueError):
+        pp.update(x, y, 0.0)
+    assert pp.index == before
+    r = pp.update(4.5, 4.5, 0.0)
+    assert r.target_index == before and math.isfinite(r.cross_track_error)
+
+
+@pytest.mark.parametrize("x, y", [(1e308, 0.0), (1e308, 1e308), (-1e308, 1e308), (1e300, -1e300)])
+def test_a_far_but_representable_pose_gives_finite_fields(x, y):
+    # The projection used to overflow (squared lengths) into inf or NaN cross-track errors here.
+    pp = PurePursuit(paths.RefPath(np.array([[0.0, 0.0], [5.0, 5.0], [10.0, 0.0]]), np.ones(3)), 1.0)
+    r = pp.update(x, y, 0.0)
+    values = (r.target_heading, r.heading_error, r.target_speed, r.progress, r.cross_track_error, *r.target_point)
+    assert all(math.isfinite(v) for v in values)
+    assert abs(r.cross_track_error) == pytest.approx(math.hypot(x, y), rel=1e-6)

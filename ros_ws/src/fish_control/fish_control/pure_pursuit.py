@@ -56,18 +56,29 @@ class PurePursuit:
         self._closest = 0
 
     def update(self, x: float, y: float, heading: float) -> PursuitResult:
-        """Advance the target for the pursuer at (x, y) with heading [rad]; ValueError if not finite."""
+        """Advance the target for the pursuer at (x, y) with heading [rad].
+
+        ValueError if the pose is not finite, or so far out (near the float limit) that a distance
+        overflows: the result would carry inf or NaN, and the state (target index) is left as it was.
+        """
         if not all(math.isfinite(v) for v in (x, y, heading)):
             raise ValueError(f"pursuer pose must be finite, got x={x!r}, y={y!r}, heading={heading!r}")
         pts = self.path.points
         pos = np.array((x, y))
         n = len(pts)
-        while self.index < n - 1 and float(np.hypot(*(pts[self.index] - pos))) < self.d:
-            self.index += 1
-        r = pts[self.index] - pos
-        target_heading = math.atan2(r[1], r[0])
-        k, progress, cte = self._closest_point(pos)
-        complete = self.index == n - 1 and float(np.hypot(*r)) < self.d
+        index, closest = self.index, self._closest
+        # Overflow is detected below, from the results; numpy need not warn about it as well.
+        with np.errstate(over="ignore", invalid="ignore"):
+            while self.index < n - 1 and float(np.hypot(*(pts[self.index] - pos))) < self.d:
+                self.index += 1
+            r = pts[self.index] - pos
+            distance = float(np.hypot(*r))
+            target_heading = math.atan2(r[1], r[0])
+            k, progress, cte = self._closest_point(pos)
+        if not all(math.isfinite(v) for v in (distance, target_heading, progress, cte)):
+            self.index, self._closest = index, closest
+            raise ValueError(f"pursuer pose x={x!r}, y={y!r} is too far out: its distances to the path overflow")
+        complete = self.index == n - 1 and distance < self.d
         return PursuitResult(
             target_heading=target_heading,
             heading_error=wrap_angle(target_heading - heading),
@@ -85,14 +96,17 @@ class PurePursuit:
         hi = max(lo, min(self.index, len(self._seg) - 1)) + 1
         a = self.path.points[lo:hi]
         seg = self._seg[lo:hi]
-        seg_len2 = np.maximum(self._seg_len[lo:hi] ** 2, 1e-300)
-        t = np.clip(np.einsum("ij,ij->i", pos - a, seg) / seg_len2, 0.0, 1.0)
+        seg_len = np.maximum(self._seg_len[lo:hi], 1e-150)
+        # Unit directions and hypot, not squared lengths: a pose far out (1e300 m) stays finite.
+        unit = seg / seg_len[:, None]
+        rel = pos - a
+        t = np.clip(np.einsum("ij,ij->i", rel, unit) / seg_len, 0.0, 1.0)
         foot = a + t[:, None] * seg
-        dist = np.linalg.norm(pos - foot, axis=1)
+        dist = np.hypot(pos[0] - foot[:, 0], pos[1] - foot[:, 1])
         j = int(np.argmin(dist))
         k = lo + j
         self._closest = k
-        cross = seg[j, 0] * (pos[1] - a[j, 1]) - seg[j, 1] * (pos[0] - a[j, 0])
+        cross = unit[j, 0] * rel[j, 1] - unit[j, 1] * rel[j, 0]
         sign = 1.0 if cross >= 0.0 else -1.0
         progress = float(self._arc[k] + t[j] * self._seg_len[k])
         return k, progress, sign * float(dist[j])
