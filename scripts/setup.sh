@@ -12,6 +12,16 @@ PIP_QUIET=(--quiet --disable-pip-version-check --no-warn-script-location)
 say() { printf '[setup] %s\n' "$*"; }
 # pip on this machine warns about every missing local index folder; keep real messages only.
 pip_install() { "$VENV/bin/pip" install "${PIP_QUIET[@]}" "$@" 2> >(grep -v "^WARNING: Location 'file://" >&2); }
+# True when a prefix on AMENT_PREFIX_PATH other than this workspace's install has package $1.
+system_has_package() {
+  local prefix
+  IFS=: read -ra _prefixes <<< "${AMENT_PREFIX_PATH:-}"
+  for prefix in "${_prefixes[@]}"; do
+    case "$prefix" in "$ROOT"/ros_ws/install*|"$VENV") continue ;; esac
+    [ -f "$prefix/share/ament_index/resource_index/packages/$1" ] && return 0
+  done
+  return 1
+}
 digest() { cat "$@" | sha256sum | cut -c1-16; }
 
 if [ "${ROS_DISTRO:-}" = "jazzy" ] && [ -z "${FISH_ROS_FROM_WHEELS:-}" ]; then
@@ -53,8 +63,11 @@ fi
 source scripts/env.sh --no-overlay
 BUILD_STAMP=$ROOT/ros_ws/install/.build-stamp
 if [ ! -f "$BUILD_STAMP" ] || [ -n "$(find ros_ws/src -newer "$BUILD_STAMP" -type f ! -name "*.pyc" -print -quit)" ]; then
-  say "building ros_ws with colcon"
-  (cd ros_ws && colcon --log-base log build --symlink-install \
+  # ros_ws/src/tf2_msgs stands in for the tf2_msgs that no wheel provides; a system ROS has its own.
+  skip=()
+  if system_has_package tf2_msgs; then skip=(--packages-skip tf2_msgs); fi
+  say "building ros_ws with colcon${skip:+ (${skip[*]}: the system package is used)}"
+  (cd ros_ws && colcon --log-base log build --symlink-install "${skip[@]}" \
       --event-handlers console_direct- console_cohesion- console_stderr+ \
       --cmake-args -DBUILD_TESTING=OFF -DPython3_EXECUTABLE="$VENV/bin/python")
   touch "$BUILD_STAMP"
