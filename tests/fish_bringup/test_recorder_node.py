@@ -144,3 +144,26 @@ def test_the_probe_tells_a_sim_time_recorder_s_clock_from_its_recording_of_clock
         assert "/clock" in rec.subs and pub.get_subscription_count() == 2
     finally:
         probe.destroy()
+
+
+def test_tf_and_tf_static_of_the_simulator_are_recorded_as_tf2_msgs(ros, tmp_path):
+    from fish_sim.nodes.simulator import SimulatorNode
+
+    sim = ros.add(
+        SimulatorNode(
+            context=ros.context,
+            parameter_overrides=[Parameter("time_mode", value="lockstep"), Parameter("scenario", value="two_link_sleigh")],
+        )
+    )
+    rec = _recorder(ros, tmp_path / "bag", topics=["/tf", "/tf_static"])
+    assert ros.spin_until(lambda: sim.pub_tf.get_subscription_count() > 0 and rec.writer.message_count >= 1, 10.0)
+    for _ in range(3):
+        sim._on_torque(TorqueCommand(torque=0.1))
+    assert ros.spin_until(lambda: rec.writer.message_count >= 4, 10.0)
+    rec.writer.close()
+    info = bag_info(tmp_path / "bag")
+    assert info.topics["/tf"].type == "tf2_msgs/msg/TFMessage"
+    assert info.topics["/tf_static"].type == "tf2_msgs/msg/TFMessage"
+    msgs = [m for m in read_messages(tmp_path / "bag") if m.topic == "/tf"]
+    frames = [(t.header.frame_id, t.child_frame_id) for t in msgs[-1].message.transforms]
+    assert frames == [("odom", "base_link"), ("base_link", "head"), ("base_link", "tail")]

@@ -10,6 +10,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from fish_msgs.msg import BodyKinematics, TorqueCommand
 from fish_msgs.srv import ResetSimulation, StepSimulation
 from fish_sim import scenario as scenarios
+from fish_sim.nodes.common import stamp
 from fish_sim.nodes.simulator import TOPIC_TYPES, SimulatorNode
 
 DEEP_BEST_EFFORT = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -201,3 +202,52 @@ def test_fuzzed_torques_keep_states_finite_and_are_counted(ros):
     assert got["kinematics"] and all(
         all(math.isfinite(v) for v in (k.x, k.y, k.heading, k.u, k.v, k.omega)) for k in got["kinematics"]
     )
+
+
+def _tf_probe(ros):
+    from tf2_msgs.msg import TFMessage
+
+    from fish_sim.nodes.simulator import LATCHED_TF
+
+    probe = ros.node("tf_probe")
+    tf, static, kin = [], [], []
+    probe.create_subscription(TFMessage, "/tf", tf.append, DEEP_RELIABLE)
+    probe.create_subscription(TFMessage, "/tf_static", static.append, LATCHED_TF)
+    probe.create_subscription(BodyKinematics, "/fish/kinematics", kin.append, DEEP_RELIABLE)
+    return tf, static, kin
+
+
+@pytest.mark.parametrize("scenario", ["two_link_sleigh", "swim"])
+def test_tf_carries_the_body_and_its_links_and_tf_static_the_sensor_mounts(ros, scenario):
+    sim = _simulator(ros, time_mode="lockstep", scenario=scenario, seed=3)
+    tf, static, kin = _tf_probe(ros)  # /tf_static is latched: it arrives though sent before the probe
+    assert ros.spin_until(lambda: sim.pub_tf.get_subscription_count() > 0 and static, 5.0)
+    for _ in range(5):
+        sim._on_torque(_torque(0.5))
+    now = stamp(sim.sim.time)
+    assert ros.spin_until(lambda: tf and kin and tf[-1].transforms[0].header.stamp == now == kin[-1].header.stamp, 5.0)
+    k, frames = kin[-1], {t.child_frame_id: t for t in tf[-1].transforms}
+    body = frames["base_link"]
+    assert body.header.frame_id == "odom" and body.header.stamp == k.header.stamp
+    assert (body.transform.translation.x, body.transform.translation.y) == pytest.approx((k.x, k.y))
+    q = body.transform.rotation
+    assert 2.0 * math.atan2(q.z, q.w) == pytest.approx(math.remainder(k.heading, 2 * math.pi), abs=1e-9)
+    links = sim.sim.model.link_poses() if hasattr(sim.sim.model, "link_poses") else {}
+    assert set(frames) == {"base_link", *links}
+    for name, (x, y, yaw) in links.items():
+        # base_link -> link composed with odom -> base_link gives the link's pose in odom.
+        t = frames[name].transform
+        c, s = math.cos(k.heading), math.sin(k.heading)
+        lx, ly = k.x + c * t.translation.x - s * t.translation.y, k.y + s * t.translation.x + c * t.translation.y
+        assert frames[name].header.frame_id == "base_link"
+        assert (lx, ly) == pytest.approx((x, y), abs=1e-9)
+        q = t.rotation
+        assert math.remainder(k.heading + 2.0 * math.atan2(q.z, q.w) - yaw, 2 * math.pi) == pytest.approx(0.0, abs=1e-9)
+    mounts = {t.child_frame_id: t for t in static[-1].transforms}
+    sensors = sim.sim.model.lateral_line_positions() if scenario == "swim" else None
+    if sensors is None:
+        assert not mounts
+    else:
+        assert sorted(mounts) == sorted(f"lateral_line_{i}" for i in range(len(sensors)))
+        assert mounts["lateral_line_3"].transform.translation.x == pytest.approx(sensors[3][0])
+        assert all(t.header.frame_id == "base_link" for t in mounts.values())

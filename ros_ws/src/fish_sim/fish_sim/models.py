@@ -169,6 +169,15 @@ class TwoLinkModel:
             link_rates=(float(c.omega2), float(c.omega1)),
         )
 
+    def link_poses(self) -> dict[str, tuple[float, float, float]]:
+        """Each link's frame in the fixed frame, (x, y, yaw): the tail at the sleigh's contact point, the
+        head at the hinge (the frames TF carries)."""
+        c = self._conf()
+        return {
+            "head": (float(c.joint_x), float(c.joint_y), float(c.theta2)),
+            "tail": (float(c.x), float(c.y), float(c.theta1)),
+        }
+
     def joints(self) -> JointSample | None:
         delta = float(self.state[self._tl.DELTA])
         return JointSample(("tail_hinge",), (delta,), (float(self.state[self._tl.OMEGA2]),))
@@ -288,6 +297,11 @@ class PanelModel:
             link_rates=tuple(float(states[b].velocity[2]) for b in self.links),
         )
 
+    def link_poses(self) -> dict[str, tuple[float, float, float]]:
+        """Each link body's reference pose in the fixed frame, (x, y, yaw), by link name."""
+        states = self.sim.states()
+        return {name: tuple(float(v) for v in states[b].pose) for b, name in zip(self.links, self.link_names)}
+
     def joints(self) -> JointSample | None:
         if len(self.links) < 2:
             return None
@@ -303,6 +317,10 @@ class PanelModel:
         if self._lateral_line is None:
             return None
         return pressure_sample(self._lateral_line)
+
+    def lateral_line_positions(self) -> np.ndarray | None:
+        """Sensor positions (n, 2) in the body frame [m], without taking a sample (noise draws stay put)."""
+        return None if self._lateral_line is None else np.asarray(self._lateral_line.positions, dtype=float)
 
     def outlines(self) -> list[np.ndarray]:
         return self.sim.outlines()

@@ -5,10 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from geometry_msgs.msg import Point, PoseStamped
+from geometry_msgs.msg import Point, PoseStamped, TransformStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 from std_msgs.msg import ColorRGBA
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
 from fish_msgs.msg import BodyKinematics, LateralLine, ScenarioTruth
@@ -123,4 +124,43 @@ def markers(outlines, vortices, stamp, frame_id: str) -> MarkerArray:
     else:
         m.action = Marker.DELETE
     out.markers.append(m)
+    return out
+
+
+def _transform(stamp, parent: str, child: str, x: float, y: float, yaw: float) -> TransformStamped:
+    t = TransformStamped()
+    t.header.stamp = stamp
+    t.header.frame_id = parent
+    t.child_frame_id = child
+    t.transform.translation.x, t.transform.translation.y = float(x), float(y)
+    _quaternion_z(t.transform.rotation, yaw)
+    return t
+
+
+def relative_pose(base, pose) -> tuple[float, float, float]:
+    """Planar pose (x, y, yaw) of ``pose`` in the frame of ``base``, both given in the fixed frame."""
+    bx, by, byaw = base
+    dx, dy = pose[0] - bx, pose[1] - by
+    c, s = math.cos(byaw), math.sin(byaw)
+    return c * dx + s * dy, -s * dx + c * dy, math.remainder(pose[2] - byaw, 2.0 * math.pi)
+
+
+def transforms(k: Kinematics, links: dict, stamp, frame_id: str, child_frame_id: str) -> TFMessage:
+    """/tf: the body in the fixed frame (odom -> base_link), then each link in the body frame."""
+    base = (k.x, k.y, k.heading)
+    out = TFMessage()
+    out.transforms = [_transform(stamp, frame_id, child_frame_id, *base)]
+    for name, pose in links.items():
+        out.transforms.append(_transform(stamp, child_frame_id, name, *relative_pose(base, pose)))
+    return out
+
+
+def static_transforms(sensor_positions, stamp, child_frame_id: str) -> TFMessage:
+    """/tf_static: the mount of each lateral-line sensor (n, 2) [m] on the body, lateral_line_<i>."""
+    out = TFMessage()
+    if sensor_positions is not None:
+        out.transforms = [
+            _transform(stamp, child_frame_id, f"lateral_line_{i}", x, y, 0.0)
+            for i, (x, y) in enumerate(np.asarray(sensor_positions, dtype=float))
+        ]
     return out

@@ -5,7 +5,8 @@ Subscribes ``torque_cmd`` (fish_msgs/TorqueCommand). Publishes ``kinematics``
 ``trail`` (nav_msgs/Path), ``joint_states`` (sensor_msgs/JointState), ``lateral_line``
 (fish_msgs/LateralLine, where the scenario has one), ``markers`` (visualization_msgs/MarkerArray:
 bodies and wake vortices), ``ground_truth`` (fish_msgs/ScenarioTruth) and ``/clock``, all in the
-``odom`` frame. Services ``reset`` (fish_msgs/ResetSimulation), ``pause`` (std_srvs/SetBool) and
+``odom`` frame; ``/tf`` (odom -> base_link, and base_link -> each link of a multi-link body, with
+every kinematics sample) and ``/tf_static`` (base_link -> lateral_line_<i>, each sensor's mount). Services ``reset`` (fish_msgs/ResetSimulation), ``pause`` (std_srvs/SetBool) and
 ``step`` (fish_msgs/StepSimulation, lockstep mode).
 
 Time modes: ``realtime`` paces the simulation by the wall clock times ``real_time_factor`` and
@@ -30,6 +31,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
+from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import MarkerArray
 
 from fish_msgs.msg import BodyKinematics, LateralLine, ScenarioTruth, TorqueCommand
@@ -38,7 +40,7 @@ from fish_sim import scenario as scenarios
 from fish_sim.actuator import TorqueInput
 from fish_sim.models import SimulationDiverged
 from fish_sim.nodes import conversions as conv
-from fish_sim.nodes.common import float_param, int_param, spin_node, stamp, text_param
+from fish_sim.nodes.common import ThrottledWarnings, float_param, int_param, spin_node, stamp, text_param
 from fish_sim.physics.panel.threads import limit_blas_threads
 from fish_sim.simulation import Simulation
 
@@ -57,6 +59,8 @@ TOPIC_TYPES = {
 TOPICS = tuple(TOPIC_TYPES)
 DEFAULT_RATES = {"pose": 10.0, "trail": 2.0, "ground_truth": 1.0, "clock": 100.0}
 TIME_MODES = ("realtime", "lockstep")
+#: tf2's QoS for /tf_static: latched, so a listener that starts later still gets the fixed frames.
+LATCHED_TF = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 
 class SimulatorNode(Node):
@@ -67,6 +71,7 @@ class SimulatorNode(Node):
         # The panel method's dense solves are small: a multi-threaded BLAS only slows them down, badly
         # so when other processes share the cores (physics/panel/threads.py).
         limit_blas_threads()
+        self.warn = ThrottledWarnings(self)
         names = scenarios.names()
         self.declare_parameter("scenario", "sleigh", text_param(f"scenario: one of {names}; change it with reset"))
         self.declare_parameter("time_mode", "realtime", text_param(f"one of {TIME_MODES}", read_only=True))
@@ -84,6 +89,9 @@ class SimulatorNode(Node):
         self.declare_parameter("start_paused", False, ParameterDescriptor(description="start paused", read_only=True))
         self.declare_parameter("frame_id", "odom", text_param("fixed frame", read_only=True))
         self.declare_parameter("child_frame_id", "base_link", text_param("body frame", read_only=True))
+        self.declare_parameter(
+            "publish_tf", True, ParameterDescriptor(description="publish /tf and /tf_static", read_only=True)
+        )
         for topic in TOPICS:
             self.declare_parameter(
                 f"rate.{topic}",
@@ -124,6 +132,11 @@ class SimulatorNode(Node):
             for t, typ in TOPIC_TYPES.items()
         }
         self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        # tf2's own QoS: /tf reliable and deep, /tf_static latched so late listeners get the mounts.
+        self.publish_tf = bool(self._get("publish_tf"))
+        if self.publish_tf:
+            self.pub_tf = self.create_publisher(TFMessage, "/tf", QoSProfile(depth=100))
+            self.pub_tf_static = self.create_publisher(TFMessage, "/tf_static", LATCHED_TF)
         self.create_timer(1.0, self._publish_diagnostics)
         self.create_subscription(TorqueCommand, "torque_cmd", self._on_torque, QoSProfile(depth=10))
         self.create_service(ResetSimulation, "reset", self._on_reset)
@@ -177,6 +190,9 @@ class SimulatorNode(Node):
         self.trail = Path()
         self.trail.header.frame_id = self.frame_id
         self._anchor()
+        if self.publish_tf:
+            sensors = model.lateral_line_positions() if hasattr(model, "lateral_line_positions") else None
+            self.pub_tf_static.publish(conv.static_transforms(sensors, stamp(self.sim.time), self.child_frame_id))
         self._publish(TOPICS)
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -242,10 +258,10 @@ class SimulatorNode(Node):
         self.stats["max_step_lag_ms"] = max(self.stats["max_step_lag_ms"], 1e3 * lag)
         if lag > 0.25:
             self.stats["overruns"] += 1
-            self.get_logger().warn(
+            self.warn(
+                "overrun",
                 f"cannot keep up with real-time factor {self._rtf:g}: {lag:.2f} s behind at t={self.sim.time:.2f} s; "
                 "dropping the backlog",
-                throttle_duration_sec=5.0,
             )
             self._anchor()
 
@@ -256,14 +272,14 @@ class SimulatorNode(Node):
     # --- messages ---------------------------------------------------------------------
     def _on_torque(self, msg: TorqueCommand) -> None:
         if not getattr(self.sim.model, "uses_torque", True):
-            self.get_logger().warn(
+            self.warn(
+                "torque unused",
                 f"scenario {self.scenario.name} is driven by its own forcing; torque commands only pace lockstep",
-                throttle_duration_sec=10.0,
             )
         if self.lockstep:
             if not math.isfinite(msg.torque):
                 self.torque.stats.refused_non_finite += 1
-                self.get_logger().warn(f"refused non-finite torque {msg.torque}; the period was not advanced")
+                self.warn("torque refused", f"refused non-finite torque {msg.torque}; the period was not advanced")
                 return
             if abs(msg.torque) > self.torque.limit:
                 self.torque.stats.clamped += 1
@@ -273,9 +289,7 @@ class SimulatorNode(Node):
             return
         reason = self.torque.command(msg.torque, self.sim.time)
         if reason is not None:
-            self.get_logger().warn(
-                f"{reason} (refused so far: {self.torque.stats.refused_non_finite})", throttle_duration_sec=1.0
-            )
+            self.warn("torque refused", reason)
 
     def _advance_lockstep(self, torque: float, periods: int) -> bool:
         if self.paused:
@@ -297,6 +311,9 @@ class SimulatorNode(Node):
         for topic in due:
             if topic == "kinematics":
                 self.pubs[topic].publish(conv.body_kinematics(k, t, self.frame_id, self.child_frame_id))
+                if self.publish_tf:
+                    links = model.link_poses() if hasattr(model, "link_poses") else {}
+                    self.pub_tf.publish(conv.transforms(k, links, t, self.frame_id, self.child_frame_id))
             elif topic == "odom":
                 self.pubs[topic].publish(conv.odometry(k, t, self.frame_id, self.child_frame_id))
             elif topic == "pose":
@@ -357,7 +374,7 @@ class SimulatorNode(Node):
         self.stats["refused_requests"] += 1
         response.success = False
         response.message = message
-        self.get_logger().warn(message)
+        self.warn(message.split(":", 1)[0], message)
         return response
 
     def _on_reset(self, request, response):
