@@ -149,3 +149,42 @@ def test_policy_refuses_a_bad_model_file(ros, tmp_path):
     bad.write_bytes(b"not a model")
     with pytest.raises(Exception, match="junk.pt"):
         DpgPolicyNode(context=ros.context, parameter_overrides=[Parameter("model_path", value=str(bad))])
+
+
+def test_path_topic_ignored_under_path_file_is_said_once_per_second_with_the_count(ros):
+    node = ros.add(PurePursuitNode(context=ros.context, parameter_overrides=[Parameter("path_file", value="builtin:sinusoid")]))
+    said = []
+    node.warn.log = said.append
+    probe = ros.node("probe")
+    pub = probe.create_publisher(Path, "/fish/path", LATCHED)
+    assert ros.spin_until(lambda: pub.get_subscription_count() > 0, 5.0)
+    now = [0.0]
+    node.warn.throttle.clock = lambda: now[0]  # the node's time of each message: 50 a second
+    for i in range(75):
+        now[0] = i / 50
+        pub.publish(_path([(0, 0), (50, 0)]))
+        assert ros.spin_until(lambda i=i: node.warn.count("path ignored") == i + 1, 5.0)
+    assert said == ["path topic ignored: path_file is set (1 so far)", "path topic ignored: path_file is set (51 so far)"]
+
+
+def test_pursuit_never_publishes_a_non_finite_field(ros):
+    probe = ros.node("probe")
+    probe.create_publisher(Path, "/fish/path", LATCHED).publish(_path([(0, 0), (5, 5), (10, 0), (60, 0)]))
+    node = ros.add(PurePursuitNode(context=ros.context))
+    node.warn.log = lambda line: None
+    got = []
+    probe.create_subscription(PursuitTarget, "/fish/pursuit", got.append, 100)
+    kin_pub = probe.create_publisher(BodyKinematics, "/fish/kinematics", qos_profile_sensor_data)
+    assert ros.spin_until(lambda: node.pursuit is not None and kin_pub.get_subscription_count() > 0, 5.0)
+    inf = math.inf
+    poses = [(1e308, 1e308), (-1e308, 1e308), (1e308, 0.0), (1.7e308, 1.7e308), (inf, 0.0), (0.0, -inf), (-inf, inf)]
+    answered = lambda: len(got) + node.skipped  # noqa: E731
+    for i, (x, y) in enumerate([*poses, (1.0, 2.0)]):  # the last one sane: the node still answers
+        kin_pub.publish(_kin(x=x, y=y, sec=i))
+        assert ros.spin_until(lambda i=i: answered() == i + 1, 5.0)
+    assert ros.spin_until(lambda: len(got) == 4, 2.0)
+    assert [m.header.stamp.sec for m in got] == [0, 1, 2, 7]  # representable poses; the rest skipped
+    assert node.skipped == 4 and node.warn.count("kinematics skipped") == 4
+    for m in got:
+        values = (m.target_heading, m.heading_error, m.target_speed, m.progress, m.cross_track_error)
+        assert all(math.isfinite(v) for v in (*values, m.target_point.x, m.target_point.y)), m

@@ -2,7 +2,9 @@
 
 Subscribes ``path`` (nav_msgs/Path, transient-local, so a path published once before the node
 started still arrives) and ``kinematics`` (fish_msgs/BodyKinematics, sensor-data QoS); publishes
-``pursuit`` (fish_msgs/PursuitTarget) once per kinematics sample, stamped with the sample's time.
+``pursuit`` (fish_msgs/PursuitTarget) once per kinematics sample, stamped with the sample's time,
+and ``reference_path`` (nav_msgs/Path, transient-local) whenever it takes a path: the path it
+follows, from the file or the topic, for plots, bags and Foxglove.
 nav_msgs/Path carries no speeds: the target speed is piecewise constant along the path's arc
 length, set by the parameters ``speeds`` [BL/s] and ``speed_breaks`` (fractions of the path
 length where the next speed begins). A path file (``path_file``: CSV x,y,speed or YAML, in body
@@ -15,7 +17,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from geometry_msgs.msg import Point
+from geometry_msgs.msg import Point, PoseStamped
 from nav_msgs.msg import Path
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
@@ -24,7 +26,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profi
 from fish_control import paths
 from fish_control.pure_pursuit import PurePursuit
 from fish_msgs.msg import BodyKinematics, PursuitTarget
-from fish_sim.nodes.common import float_param, spin_node, text_param
+from fish_sim.nodes.common import ThrottledWarnings, float_param, spin_node, text_param
 
 LATCHED = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
 
@@ -48,11 +50,26 @@ def profile_speeds(points: np.ndarray, speeds, breaks) -> np.ndarray:
     return np.asarray(speeds, dtype=float)[np.searchsorted(np.asarray(breaks, dtype=float), frac, side="right")]
 
 
+def path_message(points: np.ndarray, frame_id: str, stamp) -> Path:
+    """nav_msgs/Path of a polyline (n, 2) [m] in frame_id."""
+    msg = Path()
+    msg.header.frame_id = frame_id
+    msg.header.stamp = stamp
+    for x, y in points:
+        p = PoseStamped()
+        p.header = msg.header
+        p.pose.position.x, p.pose.position.y = float(x), float(y)
+        p.pose.orientation.w = 1.0
+        msg.poses.append(p)
+    return msg
+
+
 class PurePursuitNode(Node):
     """Pure-pursuit guidance for the torque policy."""
 
     def __init__(self, **kwargs):
         super().__init__("pure_pursuit", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        self.warn = ThrottledWarnings(self)
         self.declare_parameter(
             "sight_horizon", 10.0, float_param("sight horizon d [body lengths] (§2.5: 10)", 0.01, 1e4)
         )
@@ -68,7 +85,9 @@ class PurePursuitNode(Node):
         self.declare_parameter("path_file", "", text_param("path file in body lengths (CSV or YAML); '' = topic"))
         self.pursuit: PurePursuit | None = None
         self.refused_paths = 0
+        self.skipped = 0
         self.pub = self.create_publisher(PursuitTarget, "pursuit", 10)
+        self.pub_reference = self.create_publisher(Path, "reference_path", LATCHED)
         self.create_subscription(Path, "path", self._on_path, LATCHED)
         self.create_subscription(BodyKinematics, "kinematics", self._on_kinematics, qos_profile_sensor_data)
         reason = speed_problem(self._speeds(), self._breaks())
@@ -120,14 +139,15 @@ class PurePursuitNode(Node):
         self._use(ref)
         return None
 
-    def _use(self, ref: paths.RefPath) -> None:
+    def _use(self, ref: paths.RefPath, frame_id: str = "odom") -> None:
         L = self.get_parameter("body_length").value
         self.pursuit = PurePursuit(ref, self.get_parameter("sight_horizon").value * L)
         self.get_logger().info(f"following path {ref.name!r}: {len(ref.points)} points, {ref.length:.2f} m")
+        self.pub_reference.publish(path_message(ref.points, frame_id, self.get_clock().now().to_msg()))
 
     def _on_path(self, msg: Path) -> None:
         if self.get_parameter("path_file").value:
-            self.get_logger().warn("path topic ignored: path_file is set")
+            self.warn("path ignored", "path topic ignored: path_file is set")
             return
         pts = np.array([(p.pose.position.x, p.pose.position.y) for p in msg.poses], dtype=float).reshape(-1, 2)
         reason = paths.path_problem(pts)
@@ -135,27 +155,26 @@ class PurePursuitNode(Node):
             L = self.get_parameter("body_length").value
             spd = profile_speeds(pts, self._speeds(), self._breaks()) * L
             try:
-                self._use(paths.RefPath(pts, spd, msg.header.frame_id or "path"))
+                self._use(paths.RefPath(pts, spd, msg.header.frame_id or "path"), msg.header.frame_id or "odom")
                 self._frame = msg.header.frame_id
                 return
             except ValueError as err:
                 reason = str(err)
         self.refused_paths += 1
         keep = "keeping the previous path" if self.pursuit is not None else "no path yet"
-        self.get_logger().warn(f"path refused: {reason}; {keep}")
+        self.warn("path refused", f"path refused: {reason}; {keep}")
 
     # --- kinematics ---------------------------------------------------------------------
     def _on_kinematics(self, msg: BodyKinematics) -> None:
         if self.pursuit is None:
-            self.get_logger().warn("no path yet: nothing to pursue", throttle_duration_sec=5.0)
+            self.warn("no path", "no path yet: nothing to pursue")
             return
-        if not all(math.isfinite(v) for v in (msg.x, msg.y, msg.heading)):
-            self.get_logger().warn(
-                f"non-finite kinematics (x={msg.x}, y={msg.y}, heading={msg.heading}) skipped",
-                throttle_duration_sec=1.0,
-            )
+        try:
+            r = self.pursuit.update(msg.x, msg.y, msg.heading)
+        except ValueError as err:
+            self.skipped += 1
+            self.warn("kinematics skipped", f"kinematics skipped: {err}")
             return
-        r = self.pursuit.update(msg.x, msg.y, msg.heading)
         out = PursuitTarget()
         out.header.stamp = msg.header.stamp
         out.header.frame_id = getattr(self, "_frame", "") or msg.header.frame_id or "odom"
