@@ -49,3 +49,29 @@ def test_a_run_without_kinematics_is_refused(tmp_path):
         w.add_topic("/fish/kinematics", "fish_msgs/msg/BodyKinematics", [QosSpec()])
     with pytest.raises(ValueError, match="fewer than two"):
         figures(load_run(tmp_path / "bag"))
+
+
+def test_the_trajectory_plot_overlays_the_reference_path_from_the_bag(tmp_path):
+    from nav_msgs.msg import Path as PathMsg
+
+    from fish_bringup.run_summary import trajectory_figure
+    from fish_control.nodes.pure_pursuit import path_message
+
+    _straight_run(tmp_path / "bag")
+    ref = [(x, 0.2 * x) for x in range(0, 8)]
+    with BagWriter(tmp_path / "bag2") as w:
+        pid = w.add_topic("/fish/reference_path", "nav_msgs/msg/Path", [QosSpec(durability="transient_local")])
+        w.write(pid, serialize_message(path_message(ref, "odom", PathMsg().header.stamp)), 0)
+        kin = w.add_topic("/fish/kinematics", "fish_msgs/msg/BodyKinematics", [QosSpec()])
+        for i in range(20):
+            k = BodyKinematics(x=0.25 * i, y=0.05 * i)
+            k.header.stamp.sec = i
+            w.write(kin, serialize_message(k), i * 10**9)
+    run = load_run(tmp_path / "bag2")
+    assert run.reference.tolist() == [list(p) for p in ref]
+    lines = {line.get_label(): line for line in trajectory_figure(run).axes[0].get_lines()}
+    drawn = lines["reference path"].get_xydata()
+    assert len(drawn) >= 2 and all(abs(y - 0.2 * x) < 1e-12 for x, y in drawn)
+    assert "body" in lines
+    assert not len(load_run(tmp_path / "bag").reference)  # a run without one: no overlay, no error
+    assert "reference path" not in {ln.get_label() for ln in trajectory_figure(load_run(tmp_path / "bag")).axes[0].get_lines()}

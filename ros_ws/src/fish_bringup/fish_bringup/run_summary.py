@@ -1,7 +1,8 @@
 """Key figures and plots of a recorded run, from its bag alone (no rclpy).
 
 Kinematics come from /fish/kinematics (fish_msgs/BodyKinematics), pressures from
-/fish/lateral_line (fish_msgs/LateralLine, absolute Pa), torques from /fish/torque_cmd.
+/fish/lateral_line (fish_msgs/LateralLine, absolute Pa), torques from /fish/torque_cmd, and the
+path the controller followed from /fish/reference_path (nav_msgs/Path, the last one recorded).
 Times are the messages' header stamps [s] (simulation time).
 """
 
@@ -30,6 +31,7 @@ class RunData:
     torque: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     pressure_t: np.ndarray = field(default_factory=lambda: np.zeros(0))
     pressure: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    reference: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
 
 
 @dataclass
@@ -47,14 +49,17 @@ class RunFigures:
 
 
 def load_run(bag: str | os.PathLike, namespace: str = "/fish") -> RunData:
-    """Read the run's kinematics, torques and lateral-line pressures from a bag."""
+    """Read the run's kinematics, torques, lateral-line pressures and reference path from a bag."""
     data = RunData()
     track, torque, pt, pressure = [], [], [], []
     kin, cmd, ll = f"{namespace}/kinematics", f"{namespace}/torque_cmd", f"{namespace}/lateral_line"
+    ref = f"{namespace}/reference_path"
     data.counts = Counter({name: t.count for name, t in bag_info(bag).topics.items()})
-    for m in read_messages(bag, topics=[kin, cmd, ll]):
+    for m in read_messages(bag, topics=[kin, cmd, ll, ref]):
         k = m.message
-        if m.topic == kin:
+        if m.topic == ref:
+            data.reference = np.array([(p.pose.position.x, p.pose.position.y) for p in k.poses]).reshape(-1, 2)
+        elif m.topic == kin:
             track.append((_t(k.header), k.x, k.y, k.heading, k.u, k.v, k.omega))
         elif m.topic == cmd:
             torque.append((_t(k.header), k.torque))
@@ -94,8 +99,8 @@ def figures(run: RunData) -> RunFigures:
     )
 
 
-def plot_trajectory(run: RunData, path: Path) -> Path:
-    """PNG of the trajectory in the odom frame and of the reduced velocities (u, omega)."""
+def trajectory_figure(run: RunData):
+    """The figure of plot_trajectory: the track over the reference path (odom frame), and (u, omega)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -103,7 +108,14 @@ def plot_trajectory(run: RunData, path: Path) -> Path:
 
     t, x, y, _, u, _, omega = run.track.T
     fig, (ax0, ax1) = plt.subplots(1, 2, figsize=(11, 4.5))
-    ax0.plot(x, y, "k-", lw=1.2)
+    if len(run.reference):
+        # Only the part of the path near the track: a long path would shrink the track to a dot.
+        ref = run.reference
+        pad = 0.1 * max(np.ptp(x), np.ptp(y), 1e-9)
+        near = (ref[:, 0] >= x.min() - pad) & (ref[:, 0] <= x.max() + pad)
+        shown = ref[near] if near.sum() >= 2 else ref
+        ax0.plot(shown[:, 0], shown[:, 1], "--", color="tab:orange", lw=1.2, label="reference path")
+    ax0.plot(x, y, "k-", lw=1.2, label="body")
     ax0.plot(x[0], y[0], "go", label="start")
     ax0.plot(x[-1], y[-1], "rs", label="end")
     ax0.set(xlabel="x [m]", ylabel="y [m]", title=f"Trajectory (odom frame), {t[-1]:.0f} s")
@@ -112,6 +124,14 @@ def plot_trajectory(run: RunData, path: Path) -> Path:
     ax1.plot(u, omega, "b-", lw=0.8)
     ax1.set(xlabel="u [m/s]", ylabel="ω [rad/s]", title="Reduced velocity space")
     fig.tight_layout()
+    return fig
+
+
+def plot_trajectory(run: RunData, path: Path) -> Path:
+    """PNG of the trajectory over the reference path in the odom frame and of the reduced velocities."""
+    import matplotlib.pyplot as plt
+
+    fig = trajectory_figure(run)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
