@@ -183,3 +183,43 @@ def test_launch_file_builds_its_nodes_from_the_graph_config():
     source = launch.read_text()
     compile(source, str(launch), "exec")  # launch itself has no wheel: check it is valid Python
     assert "load_graph(" in source and "generate_launch_description" in source
+
+
+def test_paused_simulators_are_found_in_parameters_and_parameter_files(tmp_path):
+    from fish_bringup.graph_config import paused_simulators
+
+    assert paused_simulators(load_graph("demo")) == ["/fish/pause"]
+    params = tmp_path / "sim.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    start_paused: true\n")
+    config = parse_graph(
+        {
+            "nodes": [
+                {"name": "a", "package": "fish_sim", "executable": "simulator", "parameters_file": str(params), "namespace": "/robot2"},
+                {"name": "b", "package": "fish_sim", "executable": "simulator", "parameters": {"start_paused": False}},
+                {"name": "c", "package": "fish_sim", "executable": "gait", "parameters": {"start_paused": True}},
+            ]
+        }
+    )
+    assert paused_simulators(config) == ["/robot2/pause"]
+
+
+def test_bringup_demo_starts_the_paused_simulator_and_the_fish_swims(ros):
+    import threading
+
+    proc = _bringup("demo", "--timeout", "120", "--duration", "100")
+    lines = []
+    threading.Thread(target=lambda: lines.extend(iter(proc.stdout.readline, "")), daemon=True).start()
+    probe = ros.node("probe")
+    xs = []
+    probe.create_subscription(BodyKinematics, "/fish/kinematics", lambda m: xs.append((m.header.stamp.sec, m.x)), qos_profile_sensor_data)
+    try:
+        started = ros.spin_until(lambda: any("started the paused simulator" in ln for ln in lines), 150.0, 0.1)
+        assert started, "".join(lines)
+        # Simulated time runs and the swimmer moves forward along the sinusoid (x grows).
+        assert ros.spin_until(lambda: xs and xs[-1][0] >= 3, 60.0), "".join(lines)
+        first = xs[0][1]
+        assert ros.spin_until(lambda: xs[-1][1] > first + 0.05, 60.0), (xs[:3], xs[-3:])
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=60)
+    assert proc.returncode == 0, "".join(lines)

@@ -3,7 +3,7 @@
 # curriculum-trained DPG policy, following the sinusoid of Fig. 2.9. The demo, the bring-up CLI and
 # the launch file all read this file.
 name: demo
-description: panel-method swimmer + pure pursuit + DPG policy on the Fig. 2.9 sinusoid; simulator started paused
+description: panel-method swimmer + pure pursuit + DPG policy on the Fig. 2.9 sinusoid; simulator started once the graph is up
 nodes:
   - name: simulator
     package: fish_sim
@@ -11,7 +11,7 @@ nodes:
     parameters_file: pkg://fish_sim/config/swim.yaml   # the scenario file of fish_sim
     parameters:
       real_time_factor: 1.5         # 60 s of simulated time in 40 s of wall time
-      start_paused: true            # the demo calls /fish/pause (data=false) once everything is connected
+      start_paused: true            # bringup and the demo call /fish/pause (data=false) once everything is connected
   - name: pure_pursuit
     package: fish_control
     executable: pure_pursuit

@@ -180,6 +180,38 @@ def parse_graph(data: dict, base: Path = Path("."), name: str = "graph", check_f
     return GraphConfig(str(data.get("name", name)), nodes, list(topics), dict(record))
 
 
+def _file_parameters(path: Path | None) -> dict:
+    """Every node's ros__parameters of a parameter file, merged (an unreadable file gives {})."""
+    if path is None or not path.is_file():
+        return {}
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError:
+        return {}
+    merged: dict = {}
+    for entry in data.values() if isinstance(data, dict) else ():
+        if isinstance(entry, dict) and isinstance(entry.get("ros__parameters"), dict):
+            merged.update(entry["ros__parameters"])
+    return merged
+
+
+def paused_simulators(config: GraphConfig) -> list[str]:
+    """The ``pause`` services (std_srvs/SetBool) of the config's simulators that start paused.
+
+    A simulator with ``start_paused: true`` (in its parameters or its parameter file) waits for
+    ``pause`` with data=false; bring-up calls it once the graph is up, so the graph runs.
+    """
+    services = []
+    for spec in config.nodes:
+        if (spec.package, spec.executable) != ("fish_sim", "simulator"):
+            continue
+        value = {**_file_parameters(spec.parameters_file), **spec.parameters}.get("start_paused", False)
+        if value is True or str(value).lower() == "true":
+            namespace = (spec.namespace or "/fish").rstrip("/")
+            services.append(f"{namespace if namespace.startswith('/') else '/' + namespace}/pause")
+    return services
+
+
 def find_config(name_or_path: str | os.PathLike) -> Path:
     """A config path, or the name of one in this package's config/ (``demo`` -> config/demo.yaml)."""
     p = Path(name_or_path)

@@ -23,8 +23,12 @@ def _nodes(context, *args, **kwargs):
         parameters = []
         if spec.parameters_file is not None:
             parameters.append(str(spec.parameters_file))
-        if spec.parameters:
-            parameters.append(dict(spec.parameters))
+        overrides = dict(spec.parameters)
+        if (spec.package, spec.executable) == ("fish_sim", "simulator"):
+            # Nothing here calls the pause service the way bringup does: start running instead.
+            overrides["start_paused"] = False
+        if overrides:
+            parameters.append(overrides)
         actions.append(
             Node(
                 package=spec.package,

@@ -1,7 +1,8 @@
 """`ros2run fish_bringup bringup <config>`: start a graph from a YAML config and watch it.
 
 Each node runs as its own process (resolved like `ros2 run`), log lines prefixed with the
-node's name. The command waits until the config's expect_topics have publishers, then runs
+node's name. The command waits until the config's expect_topics have publishers, starts a
+simulator that was started paused (its ``pause`` service, data=false), then runs
 until SIGINT/SIGTERM, a --duration, or a required node dying (reported with its exit code,
 and the command exits 1). Every process is stopped before it returns. ``--record DIR`` adds a
 recorder to the graph. `compose()` builds the same graph's nodes in this process on an
@@ -21,10 +22,11 @@ import time
 import rclpy
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
+from std_srvs.srv import SetBool
 
 from fish_bringup.bringup import Graph, GraphError
 from fish_bringup.executables import ExecutableNotFound
-from fish_bringup.graph_config import GraphConfig, GraphConfigError, NodeSpec, load_graph
+from fish_bringup.graph_config import GraphConfig, GraphConfigError, NodeSpec, load_graph, paused_simulators
 
 
 class GraphProbe:
@@ -51,6 +53,26 @@ class GraphProbe:
 
     def destroy(self) -> None:
         self.node.destroy_node()
+
+
+def call_set_bool(node, client, data: bool, timeout: float = 5.0) -> bool:
+    """Call a std_srvs/SetBool service, spinning node meanwhile; True when it answered success."""
+    future = client.call_async(SetBool.Request(data=data))
+    end = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    return future.done() and future.result().success
+
+
+def unpause(graph: Graph, probe: GraphProbe, services: list[str], timeout: float, step) -> None:
+    """Start each paused simulator of the graph through its pause service (data=false)."""
+    for name in services:
+        client = probe.node.create_client(SetBool, name)
+        graph.wait_until(client.service_is_ready, timeout, f"service {name}", step)
+        if not call_set_bool(probe.node, client, False):
+            raise GraphError(f"the simulator did not start: {name} (data=false) failed")
+        graph.log(f"started the paused simulator ({name}, data=false)")
+        probe.node.destroy_client(client)
 
 
 def recorder_spec(output: str, topics: list[str] | None = None, use_sim_time: bool = True, **params) -> NodeSpec:
@@ -127,6 +149,8 @@ def run_graph(
                 spin,
             )
             graph.log(f"recording to {record}")
+        # After the recorder: a run recorded from a paused start is recorded from t = 0.
+        unpause(graph, probe, paused_simulators(config), timeout, spin)
         end = None if duration is None else time.monotonic() + duration
         while end is None or time.monotonic() < end:
             graph.check()

@@ -22,17 +22,13 @@ from std_srvs.srv import SetBool
 
 from fish_bringup.bringup import Graph, GraphError
 from fish_bringup.graph_config import GraphConfigError, load_graph
-from fish_bringup.nodes.bringup import GraphProbe, recorder_spec
+from fish_bringup.nodes.bringup import GraphProbe, call_set_bool, recorder_spec
 from fish_bringup.reader import BagError
 from fish_bringup.run_summary import figures, load_run, plot_lateral_line, plot_trajectory
 
 
 def _call(probe: GraphProbe, client, data: bool, timeout: float = 5.0) -> bool:
-    future = client.call_async(SetBool.Request(data=data))
-    end = time.monotonic() + timeout
-    while not future.done() and time.monotonic() < end:
-        rclpy.spin_once(probe.node, timeout_sec=0.05)
-    return future.done() and future.result().success
+    return call_set_bool(probe.node, client, data, timeout)
 
 
 def run(args) -> int:
