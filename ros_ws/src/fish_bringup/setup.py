@@ -30,6 +30,7 @@ setup(
             "player = fish_bringup.nodes.player:main",
             "bag_recover = fish_bringup.bag_cli:recover_main",
             "bag_info = fish_bringup.bag_cli:info_main",
+            "foxglove_bridge = fish_bringup.nodes.foxglove_bridge:main",
         ],
     },
 )

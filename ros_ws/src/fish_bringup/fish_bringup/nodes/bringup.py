@@ -5,7 +5,8 @@ node's name. The command waits until the config's expect_topics have publishers,
 simulator that was started paused (its ``pause`` service, data=false), then runs
 until SIGINT/SIGTERM, a --duration, or a required node dying (reported with its exit code,
 and the command exits 1). Every process is stopped before it returns. ``--record DIR`` adds a
-recorder to the graph. `compose()` builds the same graph's nodes in this process on an
+recorder to the graph, ``--foxglove [PORT]`` a Foxglove bridge (ws://127.0.0.1:8765 by default).
+`compose()` builds the same graph's nodes in this process on an
 executor, for tests.
 """
 
@@ -75,6 +76,12 @@ def unpause(graph: Graph, probe: GraphProbe, services: list[str], timeout: float
         probe.node.destroy_client(client)
 
 
+def foxglove_spec(port: int = 8765, use_sim_time: bool = True, **params) -> NodeSpec:
+    """A foxglove_bridge node for a graph: every topic on ws://127.0.0.1:port."""
+    parameters = {"port": int(port), "use_sim_time": use_sim_time, **params}
+    return NodeSpec(name="foxglove_bridge", package="fish_bringup", executable="foxglove_bridge", parameters=parameters)
+
+
 def recorder_spec(output: str, topics: list[str] | None = None, use_sim_time: bool = True, **params) -> NodeSpec:
     """A recorder node for a graph: every topic (or a list) into the bag folder output."""
     parameters = {"output": str(output), "use_sim_time": use_sim_time, **params}
@@ -123,7 +130,12 @@ def _raise_stop(signum, frame):
 
 
 def run_graph(
-    config: GraphConfig, record: str | None, duration: float | None, timeout: float, grace: float = 5.0
+    config: GraphConfig,
+    record: str | None,
+    duration: float | None,
+    timeout: float,
+    grace: float = 5.0,
+    foxglove: int | None = None,
 ) -> int:
     """Bring up, watch, and take down one graph; returns the process exit status."""
     rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
@@ -138,6 +150,8 @@ def run_graph(
             topics = config.record.get("topics") or None
             sim_time = "/clock" in config.expect_topics
             graph.add(recorder_spec(record, topics, use_sim_time=sim_time))
+        if foxglove is not None:
+            graph.add(foxglove_spec(foxglove, use_sim_time="/clock" in config.expect_topics))
         spin = lambda: rclpy.spin_once(probe.node, timeout_sec=0.05)  # noqa: E731
         graph.wait_for_topics(probe.live_topics, timeout=timeout, step=spin)
         if record:
@@ -181,6 +195,14 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="bringup", description=__doc__.splitlines()[0])
     parser.add_argument("config", help="a graph config file, or the name of one in fish_bringup/config")
     parser.add_argument("--record", metavar="DIR", help="also record the graph into the bag folder DIR")
+    parser.add_argument(
+        "--foxglove",
+        type=int,
+        nargs="?",
+        const=8765,
+        metavar="PORT",
+        help="also start a Foxglove bridge on ws://127.0.0.1:PORT (default 8765)",
+    )
     parser.add_argument("--duration", type=float, help="stop after this many wall seconds")
     parser.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for the expected topics")
     parser.add_argument(
@@ -196,7 +218,7 @@ def main(argv=None) -> int:
         for spec in config.nodes:
             print(f"{spec.name}: ros2 run {spec.package} {spec.executable} {' '.join(spec.command_args())}")
         return 0
-    return run_graph(config, args.record, args.duration, args.timeout)
+    return run_graph(config, args.record, args.duration, args.timeout, foxglove=args.foxglove)
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ Every node of the config runs as its own process, plus the recorder (all topics,
 The simulator starts paused; once the recorder and the controller are connected, the
 ``/fish/pause`` service (data=false) starts the clock, so the controller starts at t = 0.
 At the end the run's key figures are computed from the bag alone and PNG plots are written
-beside it (trajectory; lateral-line pressures when the scenario publishes them).
+beside it (trajectory over the reference path; lateral-line pressures when the scenario publishes them).
+With ``--foxglove [PORT]`` a Foxglove bridge serves the run live on ws://127.0.0.1:PORT (8765).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from std_srvs.srv import SetBool
 
 from fish_bringup.bringup import Graph, GraphError
 from fish_bringup.graph_config import GraphConfigError, load_graph
-from fish_bringup.nodes.bringup import GraphProbe, call_set_bool, recorder_spec
+from fish_bringup.nodes.bringup import GraphProbe, call_set_bool, foxglove_spec, recorder_spec
 from fish_bringup.reader import BagError
 from fish_bringup.run_summary import figures, load_run, plot_lateral_line, plot_trajectory
 
@@ -55,6 +56,8 @@ def run(args) -> int:
     try:
         graph.start()
         graph.add(recorder_spec(bag, config.record.get("topics") or None, use_sim_time=True))
+        if args.foxglove is not None:
+            graph.add(foxglove_spec(args.foxglove, use_sim_time=True))
         graph.wait_for_topics(probe.live_topics, timeout=60.0, step=spin)
         graph.wait_until(
             lambda: probe.subscribed_by("recorder", config.expect_topics, use_sim_time=True) and pause.service_is_ready(),
@@ -119,6 +122,14 @@ def main(argv=None) -> int:
     parser.add_argument("--duration", type=float, default=60.0, help="simulated seconds to run")
     parser.add_argument("--real-time-factor", type=float, default=None, help="override the config's")
     parser.add_argument("--out", type=Path, default=Path("out/demo"))
+    parser.add_argument(
+        "--foxglove",
+        type=int,
+        nargs="?",
+        const=8765,
+        metavar="PORT",
+        help="watch the run live: a Foxglove bridge on ws://127.0.0.1:PORT (default 8765)",
+    )
     args = parser.parse_args(argv)
     try:
         return run(args)
