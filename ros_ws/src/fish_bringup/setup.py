@@ -13,6 +13,7 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/config/params", glob("config/params/*.yaml")),
+        ("share/" + PACKAGE + "/config/foxglove", glob("config/foxglove/*.json")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.py")),
     ],
     package_data={"": ["*.yaml", "*.pt", "*.json"]},
