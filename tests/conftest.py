@@ -67,7 +67,7 @@ class RosHarness:
 
 @pytest.fixture
 def ros():
-    """A fresh rclpy context with an explicit SingleThreadedExecutor (design.md conventions)."""
+    """A fresh rclpy context with an explicit SingleThreadedExecutor (docs/architecture.md conventions)."""
     harness = RosHarness()
     try:
         yield harness

@@ -1,6 +1,5 @@
 # §5.2: a plate upstream of a pinned foil at offset (b, d); the Koopman (DMD) localizer reads
-# the lateral line. fish_sim's obstacle scenario and fish_sensing's koopman_localizer are
-# still being written: node and parameter names follow design.md.
+# the lateral line (nodes and topics: docs/architecture.md).
 name: obstacle
 nodes:
   - name: simulator

@@ -1,4 +1,4 @@
-"""Write a rosbag2-compatible MCAP bag folder (shared/docs/mcap-notes.md).
+"""Write a rosbag2-compatible MCAP bag folder (docs/bag-format.md).
 
 A bag is a folder ``<name>/`` holding ``<name>_0.mcap`` (profile ``ros2``, zstd chunks, chunk and
 message indexes, Statistics, a ``rosbag2`` Metadata record) and ``metadata.yaml`` (version 9),

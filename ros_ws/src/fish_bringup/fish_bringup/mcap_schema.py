@@ -1,4 +1,4 @@
-"""ros2msg schema text for MCAP, as rosbag2 (Jazzy) writes it (shared/docs/mcap-notes.md).
+"""ros2msg schema text for MCAP, as rosbag2 (Jazzy) writes it (docs/bag-format.md).
 
 The schema of ``pkg/msg/Type`` is the raw ``share/pkg/msg/Type.msg`` file, then for every
 dependency, once each, depth first: a newline, a line of 80 ``=``, ``MSG: <type token>`` and

@@ -70,7 +70,7 @@ class ThrottledWarnings:
 
 
 def spin_node(node_factory, args=None) -> None:
-    """Build a node, spin it until shutdown, and clean up (design.md node conventions)."""
+    """Build a node, spin it until shutdown, and clean up (docs/architecture.md: node conventions)."""
     rclpy.init(args=args)
     node = None
     try:
