@@ -11,7 +11,9 @@ CDR bytes unchanged. With ``use_sim_time`` the server also broadcasts the /clock
 
 from __future__ import annotations
 
+import json
 import threading
+from collections import Counter
 from functools import partial
 
 import foxglove
@@ -54,6 +56,15 @@ class FoxgloveBridgeNode(Node):
         self.declare_parameter(
             "queue_depth", 100, ParameterDescriptor(description="depth of each ROS subscription", read_only=True)
         )
+        self.declare_parameter(
+            "client_backlog",
+            4096,
+            ParameterDescriptor(
+                description="messages queued per client before the oldest is dropped (a slow client)",
+                integer_range=[IntegerRange(from_value=16, to_value=1_000_000, step=1)],
+                read_only=True,
+            ),
+        )
         self.add_on_set_parameters_callback(self._check)
         self.include = [t for t in self.get_parameter("topics").value if t]
         self.exclude = [t for t in self.get_parameter("exclude").value if t]
@@ -73,10 +84,13 @@ class FoxgloveBridgeNode(Node):
             supported_encodings=["cdr"],
             server_listener=Listener(self.channels, self._wake.set),
             context=self.context_fg,
+            message_backlog_size=int(self.get_parameter("client_backlog").value),
         )
         self.port = self.server.port
         self.subs: dict[str, object] = {}
         self.stats = {"forwarded": 0, "received": 0}
+        self.received: Counter[str] = Counter()  # per topic, for the summary at shutdown
+        self.reliability: dict[str, str] = {}
         if self.sim_time:
             self.create_subscription(ClockMsg, "/clock", self._on_clock, QoSProfile(depth=10))
         # Steady timers: a paused simulation (sim time standing) must not stop discovery.
@@ -132,7 +146,9 @@ class FoxgloveBridgeNode(Node):
             self.warn(f"type {topic}", f"cannot subscribe to {topic}: {err}")
             return
         offers = [qos_spec(i.qos_profile) for i in self.get_publishers_info_by_topic(topic)]
-        qos = qos_profile(subscription_qos_for(offers, self.depth))
+        spec = subscription_qos_for(offers, self.depth)
+        qos = qos_profile(spec)
+        self.reliability[topic] = spec.reliability
         self.subs[topic] = self.create_subscription(cls, topic, partial(self._on_message, topic), qos, raw=True)
 
     def _unsubscribe(self, topic: str) -> None:
@@ -143,15 +159,22 @@ class FoxgloveBridgeNode(Node):
     # --- data ---------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes) -> None:
         self.stats["received"] += 1
+        self.received[topic] += 1
         if self.channels.log(topic, data, self.get_clock().now().nanoseconds):
             self.stats["forwarded"] += 1
 
     def _on_clock(self, msg: ClockMsg) -> None:
         self.server.broadcast_time(msg.clock.sec * 1_000_000_000 + msg.clock.nanosec)
 
+    def summary(self) -> dict:
+        """Per topic: messages received from ROS (each forwarded to the clients) and the QoS used."""
+        return {t: {"received": n, "reliability": self.reliability.get(t, "")} for t, n in sorted(self.received.items())}
+
     def destroy_node(self) -> None:
         self.server.stop()
         self.channels.close_all()
+        # print, not the logger: at shutdown /rosout may be gone; bench/bridge_load.py reads this line
+        print(f"[foxglove_bridge] summary {json.dumps(self.summary())}", flush=True)
         super().destroy_node()
 
 
