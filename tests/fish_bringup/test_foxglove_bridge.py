@@ -178,9 +178,14 @@ def test_bringup_demo_with_foxglove_serves_the_graph_live():
         for topic, ch in client.topics().items():
             assert ch["encoding"] == "cdr" and ch["schemaEncoding"] == "ros2msg" and ch["schema"], topic
         client.subscribe("/fish/kinematics", "/tf")
-        assert client.wait(lambda: client.count("/fish/kinematics") >= 10 and client.count("/tf") >= 10, 30.0)
-        kin = [deserialize_message(d, BodyKinematics) for _, d in client.messages["/fish/kinematics"]]
-        assert kin[-1].x > kin[0].x and kin[-1].header.frame_id == "odom"  # it swims, and we see it
+        def kinematics():
+            return [deserialize_message(d, BodyKinematics) for _, d in list(client.messages["/fish/kinematics"])]
+
+        # It swims, and we see it: x grows over 2 s of simulated time (it backs off a little at first).
+        assert client.wait(lambda: client.count("/fish/kinematics") and kinematics()[-1].header.stamp.sec >= 3, 60.0)
+        kin = kinematics()
+        assert kin[-1].x > kin[0].x + 0.05 and kin[-1].header.frame_id == "odom", (kin[0].x, kin[-1].x)
+        assert client.count("/tf") >= 10
         tf = deserialize_message(client.messages["/tf"][-1][1], TFMessage)
         assert tf.transforms[0].child_frame_id == "base_link"
         assert client.server_info["capabilities"] == ["time"]  # the graph runs on /clock
