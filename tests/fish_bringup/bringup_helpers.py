@@ -44,3 +44,38 @@ def write_chunked_bag(folder: Path, chunks: int, per_chunk: int) -> list[list[tu
             w.flush()
             sent.append(chunk)
     return sent
+
+
+def rosbags_read(folder: Path) -> list[tuple[str, int, object]]:
+    """(topic, log time ns, message) of every message as rosbags reads the bag folder.
+
+    rosbags is an independent, pure-Python rosbag2 implementation: it opens the folder through its
+    metadata.yaml as rosbag2 does, and decodes with types built from the bag's own ros2msg schemas
+    (not from this workspace's packages), so a bag it reads is one rosbag2 tools can read.
+    Meant for bags the recorder wrote: rclpy's serialize_message returns some messages with 8
+    trailing bytes more than the wire carries (BodyKinematics with link names: 404 bytes, 396 on
+    the wire), which rmw ignores but rosbags' strict CDR reader refuses.
+    """
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.EMPTY)
+    out = []
+    with Reader(folder) as reader:
+        types = {}
+        for c in reader.connections:
+            types.update(get_types_from_msg(c.msgdef.data, c.msgtype))
+        store.register(types)
+        for c, t, raw in reader.messages():
+            out.append((c.topic, t, store.deserialize_cdr(raw, c.msgtype)))
+    return out
+
+
+def assert_rosbags_agrees(folder: Path) -> list[tuple[str, int, object]]:
+    """rosbags reads every message of the bag, with the topics and log times of our reader."""
+    from fish_bringup.reader import read_messages
+
+    theirs = rosbags_read(folder)
+    ours = [(m.log_time_ns, m.topic) for m in read_messages(folder, decode=False)]
+    assert sorted((t, topic) for topic, t, _ in theirs) == sorted(ours)  # same log times; ties in any order
+    return theirs

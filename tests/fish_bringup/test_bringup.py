@@ -10,6 +10,7 @@ import time
 
 import pytest
 import yaml
+from bringup_helpers import assert_rosbags_agrees
 from rclpy.qos import qos_profile_sensor_data
 from std_srvs.srv import SetBool
 
@@ -128,6 +129,7 @@ def test_sigint_stops_every_process_and_leaves_none_behind(tmp_path):
     assert not [name for name, pid in pids.items() if _alive(pid)]
     info = bag_info(tmp_path / "bag")  # finalized by the recorder on the way down
     assert {"/fish/kinematics", "/clock"} <= set(info.topics), sorted(info.topics)
+    assert_rosbags_agrees(tmp_path / "bag")  # the folder opens and what it holds decodes, as rosbag2 reads it
 
 
 def test_children_go_when_bringup_is_killed(tmp_path):

@@ -1,6 +1,6 @@
 """The recorder node in process: round trip, QoS matching, discovery, sim-time log times."""
 
-from bringup_helpers import kinematics
+from bringup_helpers import assert_rosbags_agrees, kinematics
 from mcap.reader import make_reader
 from mcap_ros2._dynamic import generate_dynamic
 from mcap_ros2.reader import read_ros2_messages
@@ -82,6 +82,9 @@ def test_round_trip_every_message_byte_identical_in_order(ros, tmp_path):
     assert [q.durability for q in desc_qos] == ["transient_local"]
     assert info.topics["/fish/kinematics"].metadata["topic_type_hash"].startswith("RIHS01_")
     assert "/rosout" not in info.topics and "/parameter_events" not in info.topics
+    theirs = assert_rosbags_agrees(tmp_path / "bag")
+    assert [m.x for topic, _, m in theirs if topic == "/fish/kinematics"] == [float(i) for i in range(60)]
+    assert [m.data for topic, _, m in theirs if topic == "/fish/late"] == [f"late {i}" for i in range(20, 60)]
 
 
 def test_topic_list_and_sim_time_log_times(ros, tmp_path):
@@ -108,6 +111,7 @@ def test_topic_list_and_sim_time_log_times(ros, tmp_path):
     assert {m.topic for m in msgs} == {"/fish/torque_cmd"}
     assert [m.log_time_ns for m in msgs] == [100_000_000_000] * 5
     assert [m.message.torque for m in msgs] == [0.0, 1.0, 2.0, 3.0, 4.0]
+    assert [m.torque for _, _, m in assert_rosbags_agrees(tmp_path / "bag")] == [0.0, 1.0, 2.0, 3.0, 4.0]
 
 
 def test_a_best_effort_publisher_joining_a_reliable_topic_is_heard(ros, tmp_path):
@@ -167,3 +171,5 @@ def test_tf_and_tf_static_of_the_simulator_are_recorded_as_tf2_msgs(ros, tmp_pat
     msgs = [m for m in read_messages(tmp_path / "bag") if m.topic == "/tf"]
     frames = [(t.header.frame_id, t.child_frame_id) for t in msgs[-1].message.transforms]
     assert frames == [("odom", "base_link"), ("base_link", "head"), ("base_link", "tail")]
+    theirs = [m for topic, _, m in assert_rosbags_agrees(tmp_path / "bag") if topic == "/tf"]
+    assert [t.child_frame_id for t in theirs[-1].transforms] == ["base_link", "head", "tail"]

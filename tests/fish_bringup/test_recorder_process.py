@@ -6,6 +6,7 @@ import sys
 import time
 
 import pytest
+from bringup_helpers import assert_rosbags_agrees
 from rclpy.qos import QoSProfile
 
 from fish_bringup.reader import BagError, bag_info, read_messages
@@ -57,6 +58,8 @@ def test_no_loss_three_publishers_at_300_hz_for_10_s(ros, tmp_path, cleanup):
         counts[m.topic].append(m.message.torque)
     for t in topics:
         assert counts[t] == [float(i) for i in range(n)], f"{t}: {len(counts[t])} of {n} recorded"
+    theirs = assert_rosbags_agrees(tmp_path / "bag")
+    assert [m.torque for topic, _, m in theirs if topic == "/load/b"] == [float(i) for i in range(n)]
 
 
 def test_sigterm_finalizes_the_bag(ros, tmp_path, cleanup):
@@ -71,6 +74,7 @@ def test_sigterm_finalizes_the_bag(ros, tmp_path, cleanup):
     assert rec.wait(timeout=30) == 0
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
     assert bag_info(tmp_path / "bag").topics["/t"].count == 20
+    assert len(assert_rosbags_agrees(tmp_path / "bag")) == 20
 
 
 def test_kill_9_then_recovery_returns_every_completed_chunk(ros, tmp_path, cleanup):
@@ -91,3 +95,4 @@ def test_kill_9_then_recovery_returns_every_completed_chunk(ros, tmp_path, clean
     report, folder = recover(tmp_path / "bag")
     assert report.chunks_ok >= 2 and not report.complete
     assert [m.message.torque for m in read_messages(folder)] == [float(i) for i in range(200)]
+    assert [m.torque for _, _, m in assert_rosbags_agrees(folder)] == [float(i) for i in range(200)]
