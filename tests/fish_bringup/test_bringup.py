@@ -205,10 +205,10 @@ def test_paused_simulators_are_found_in_parameters_and_parameter_files(tmp_path)
     assert paused_simulators(config) == ["/robot2/pause"]
 
 
-def test_bringup_demo_starts_the_paused_simulator_and_the_fish_swims(ros):
+def test_bringup_demo_starts_the_paused_simulator_and_the_fish_swims(ros, tmp_path):
     import threading
 
-    proc = _bringup("demo", "--timeout", "120", "--duration", "100")
+    proc = _bringup("demo", "--timeout", "120", "--duration", "100", "--record", str(tmp_path / "bag"))
     lines = []
     threading.Thread(target=lambda: lines.extend(iter(proc.stdout.readline, "")), daemon=True).start()
     probe = ros.node("probe")
@@ -225,3 +225,9 @@ def test_bringup_demo_starts_the_paused_simulator_and_the_fish_swims(ros):
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=60)
     assert proc.returncode == 0, "".join(lines)
+    # The recording started at t = 0 (before the simulator did), and rosbag2 reads all of it.
+    theirs = assert_rosbags_agrees(tmp_path / "bag")
+    kin = [m for topic, _, m in theirs if topic == "/fish/kinematics"]
+    assert kin[0].header.stamp.sec == 0 and kin[-1].x > kin[0].x
+    topics = {topic for topic, _, _ in theirs}
+    assert {"/fish/markers", "/fish/lateral_line", "/tf", "/tf_static", "/fish/reference_path"} <= topics
