@@ -21,7 +21,10 @@ def test_readme_and_docs_point_only_at_files_in_the_repository():
 def test_the_architecture_names_every_scenario_node_and_simulator_topic():
     from fish_sim.nodes.simulator import TOPICS
 
-    for name in scenarios.names():
+    # The shipped scenarios (tests register synthetic ones of their own in the same registry).
+    shipped = [n for n in scenarios.names() if (ROOT / f"ros_ws/src/fish_sim/config/{n}.yaml").is_file()]
+    assert len(shipped) >= 5
+    for name in shipped:
         assert f"`{name}`" in ARCH, name
     for topic in TOPICS:
         assert f"`{'/clock' if topic == 'clock' else topic}`" in ARCH, topic

@@ -12,6 +12,7 @@ non-finite torque. At the end of the path (``path_complete``) it stops: zero tor
 from __future__ import annotations
 
 import math
+import re
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -109,7 +110,8 @@ class DpgPolicyNode(Node):
             self.stats["failsafe"] += 1
             reason = reason or f"non-finite torque {torque}"
             torque = 0.0
-            self.warn(reason, f"zero torque: {reason}")
+            # One cause per kind of reason, whatever values it quotes ("u=nan" and "u=inf" alike).
+            self.warn(re.split(r"[=\d]| nan| -?inf", reason)[0], f"zero torque: {reason}")
         self.last_reason = reason
         msg = TorqueCommand()
         msg.header.stamp = self.get_clock().now().to_msg()
