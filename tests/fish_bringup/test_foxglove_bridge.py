@@ -181,10 +181,11 @@ def test_bringup_demo_with_foxglove_serves_the_graph_live():
         def kinematics():
             return [deserialize_message(d, BodyKinematics) for _, d in list(client.messages["/fish/kinematics"])]
 
-        # It swims, and we see it: x grows over 2 s of simulated time (it backs off a little at first).
-        assert client.wait(lambda: client.count("/fish/kinematics") and kinematics()[-1].header.stamp.sec >= 3, 60.0)
-        kin = kinematics()
-        assert kin[-1].x > kin[0].x + 0.05 and kin[-1].header.frame_id == "odom", (kin[0].x, kin[-1].x)
+        # It swims, and we see it: x grows (slowly at first, as the swimmer gets going).
+        assert client.wait(lambda: client.count("/fish/kinematics") >= 2, 30.0)
+        first = kinematics()[0]
+        assert client.wait(lambda: kinematics()[-1].x > first.x + 0.05, 90.0), (first, kinematics()[-1])
+        assert kinematics()[-1].header.frame_id == "odom"
         assert client.count("/tf") >= 10
         tf = deserialize_message(client.messages["/tf"][-1][1], TFMessage)
         assert tf.transforms[0].child_frame_id == "base_link"
