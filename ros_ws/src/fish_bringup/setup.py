@@ -13,6 +13,7 @@ setup(
         ("share/" + PACKAGE, ["package.xml"]),
         ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
         ("share/" + PACKAGE + "/config/params", glob("config/params/*.yaml")),
+        ("share/" + PACKAGE + "/config/foxglove", glob("config/foxglove/*.json")),
         ("share/" + PACKAGE + "/launch", glob("launch/*.py")),
     ],
     package_data={"": ["*.yaml", "*.pt", "*.json"]},
@@ -30,6 +31,7 @@ setup(
             "player = fish_bringup.nodes.player:main",
             "bag_recover = fish_bringup.bag_cli:recover_main",
             "bag_info = fish_bringup.bag_cli:info_main",
+            "foxglove_bridge = fish_bringup.nodes.foxglove_bridge:main",
         ],
     },
 )

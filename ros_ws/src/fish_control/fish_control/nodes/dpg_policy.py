@@ -12,6 +12,7 @@ non-finite torque. At the end of the path (``path_complete``) it stops: zero tor
 from __future__ import annotations
 
 import math
+import re
 
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
@@ -19,7 +20,7 @@ from rclpy.qos import qos_profile_sensor_data
 
 from fish_control.policy import TorquePolicy
 from fish_msgs.msg import BodyKinematics, PursuitTarget, TorqueCommand
-from fish_sim.nodes.common import float_param, spin_node, text_param
+from fish_sim.nodes.common import ThrottledWarnings, float_param, spin_node, text_param
 
 TRIGGERS = ("timer", "pursuit")
 
@@ -29,6 +30,7 @@ class DpgPolicyNode(Node):
 
     def __init__(self, **kwargs):
         super().__init__("dpg_policy", namespace=kwargs.pop("namespace", "fish"), **kwargs)
+        self.warn = ThrottledWarnings(self)
         self.declare_parameter(
             "model_path",
             "",
@@ -108,7 +110,8 @@ class DpgPolicyNode(Node):
             self.stats["failsafe"] += 1
             reason = reason or f"non-finite torque {torque}"
             torque = 0.0
-            self.get_logger().warn(f"zero torque: {reason}", throttle_duration_sec=2.0)
+            # One cause per kind of reason, whatever values it quotes ("u=nan" and "u=inf" alike).
+            self.warn(re.split(r"[=\d]| nan| -?inf", reason)[0], f"zero torque: {reason}")
         self.last_reason = reason
         msg = TorqueCommand()
         msg.header.stamp = self.get_clock().now().to_msg()
