@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 
 
 def kernel(d: torch.Tensor) -> torch.Tensor:
@@ -41,12 +42,10 @@ def mu1(d: torch.Tensor, eps: float = 1.0) -> torch.Tensor:
 
 
 def blend(f: torch.Tensor, m0: torch.Tensor, m1x: torch.Tensor, m1y: torch.Tensor, vb: torch.Tensor) -> torch.Tensor:
-    """V + μ0 (f - V) + μ1 n·∇(f - V) on the interior of a padded face field (central differences).
-
-    ``m1x``, ``m1y`` are μ1 n_x and μ1 n_y of each face; ``vb`` the body velocity of each face.
-    """
+    """V + μ0 (f - V) + μ1 n·∇(f - V) of a padded face field (central differences; the outermost ghost
+    ring keeps V + μ0 (f - V)).  ``m1x``, ``m1y`` are μ1 n_x and μ1 n_y of each face; ``vb`` the body's
+    velocity of each face."""
     g = f - vb
-    out = vb + m0 * g
-    c = out[1:-1, 1:-1]
-    c += 0.5 * (m1x[1:-1, 1:-1] * (g[2:, 1:-1] - g[:-2, 1:-1]) + m1y[1:-1, 1:-1] * (g[1:-1, 2:] - g[1:-1, :-2]))
-    return out
+    grad = F.pad(m1x[1:-1, 1:-1] * (g[2:, 1:-1] - g[:-2, 1:-1]) + m1y[1:-1, 1:-1] * (g[1:-1, 2:] - g[1:-1, :-2]),
+                 (1, 1, 1, 1))
+    return vb + m0 * g + 0.5 * grad

@@ -14,6 +14,7 @@ from types import SimpleNamespace
 import torch
 import torch.nn.functional as F
 
+from .bdim import blend
 from .convection import momentum_rhs
 
 G = 2
@@ -24,20 +25,13 @@ def rhs(u, v, nu: float, dx: float):
     return momentum_rhs(u, v, nu, dx, u.shape[0] - 2 * G, u.shape[1] - 2 * G)
 
 
-def _blend(f, m0, m1x, m1y, vb):
-    g = f - vb
-    grad = F.pad(m1x[1:-1, 1:-1] * (g[2:, 1:-1] - g[:-2, 1:-1]) + m1y[1:-1, 1:-1] * (g[1:-1, 2:] - g[1:-1, :-2]),
-                 (1, 1, 1, 1))
-    return vb + m0 * g + 0.5 * grad
-
-
 def stage(u0, v0, ru, rv, dt: float, bu, bv):
     """B(u⁰ + Δt r): the fluid's update blended with the bodies' (bdim.py); ``bu``/``bv`` the moments
     (μ0, μ1 n_x, μ1 n_y, V) of the x- and y-faces, or None without bodies."""
     fu, fv = u0 + dt * ru, v0 + dt * rv
     if bu is None:
         return fu, fv
-    return _blend(fu, *bu), _blend(fv, *bv)
+    return blend(fu, *bu), blend(fv, *bv)
 
 
 def heun(us, vs, u0, v0, ru, rv, dt: float, bu, bv):
