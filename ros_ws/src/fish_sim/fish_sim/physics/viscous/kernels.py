@@ -102,11 +102,12 @@ def restrict(r):
     return r[0::2, 0::2] + r[1::2, 0::2] + r[0::2, 1::2] + r[1::2, 1::2]
 
 
-def prolong_add(x, xc):
-    """x (one ghost layer) plus the coarse interior correction injected onto the fine cells."""
+def prolong_add(x, xc, fluid):
+    """x (one ghost layer) plus the coarse interior correction injected onto the fine fluid cells
+    (a cell closed by a body keeps its value)."""
     n, m = xc.shape
     e = xc[:, None, :, None].expand(n, 2, m, 2).reshape(2 * n, 2 * m)
-    return x + F.pad(e, (1, 1, 1, 1))
+    return x + F.pad(e * fluid, (1, 1, 1, 1))
 
 
 def coarse_cg(x, b, lx, ly, fluid, inv_d, iterations: int, px: bool, py: bool):
@@ -161,7 +162,7 @@ def vcycle(x, b, levels, smoother: str, pre: int, post: int, coarse_iterations: 
         coarse = levels[k + 1]
         bc = remove_mean(restrict(residual(x, b, lev[0], lev[1], lev[2], px, py)), coarse[2], coarse[7])
         xc = cycle(torch.zeros((bc.shape[0] + 2, bc.shape[1] + 2), dtype=x.dtype, device=x.device), bc, k + 1)
-        x = prolong_add(x, xc[1:-1, 1:-1])
+        x = prolong_add(x, xc[1:-1, 1:-1], lev[2])
         return smooth(x, b, lev, post)
 
     x = cycle(x, b, 0)

@@ -133,54 +133,9 @@ class MultigridPoisson:
     def residual(self, lev: Level, x: torch.Tensor) -> torch.Tensor:
         return self.k.residual(x, lev.b, lev.lx, lev.ly, lev.fluid, *self.periodic)
 
-    def _smooth(self, lev: Level, sweeps: int) -> None:
-        for _ in range(sweeps):
-            if self.smoother == "gauss_seidel":
-                lev.x = self.k.gauss_seidel(lev.x, lev.b, lev.lx, lev.ly, lev.w_red, lev.w_black, *self.periodic)
-            else:
-                lev.x = self.k.jacobi(lev.x, lev.b, lev.lx, lev.ly, lev.w_jacobi, *self.periodic)
-
     @staticmethod
     def _remove_mean(r: torch.Tensor, level: Level) -> torch.Tensor:
         return r - level.fluid * (r.sum() / max(level.n_fluid, 1.0))
-
-    def _coarsest(self, lev: Level) -> None:
-        """Jacobi-preconditioned conjugate gradients from x, until the residual fell by 1e-6."""
-        r = self.residual(lev, lev.x)
-        z = r * lev.inv_d
-        p = z.clone()
-        rho = float((r * z).sum())
-        rho0 = abs(rho)
-        x = lev.x[1:-1, 1:-1].clone()
-        zero = torch.zeros_like(p)
-        for _ in range(min(self.coarse_iterations, 2 * lev.n * lev.m)):
-            if rho0 == 0.0 or abs(rho) <= 1e-12 * rho0:
-                break
-            q = -self.k.residual(F.pad(p, (1, 1, 1, 1)), zero, lev.lx, lev.ly, lev.fluid, *self.periodic)
-            pq = float((p * q).sum())
-            if pq == 0.0:
-                break
-            alpha = rho / pq
-            x = x + alpha * p
-            r = r - alpha * q
-            z = r * lev.inv_d
-            rho_new = float((r * z).sum())
-            p = z + (rho_new / rho) * p
-            rho = rho_new
-        lev.x = F.pad(x, (1, 1, 1, 1))
-
-    def vcycle(self, k: int = 0) -> None:
-        lev = self.levels[k]
-        if k == self.n_levels - 1:
-            self._coarsest(lev)
-            return
-        self._smooth(lev, self.pre)
-        coarse = self.levels[k + 1]
-        coarse.b = self._remove_mean(self.k.restrict(self.residual(lev, lev.x)), coarse)
-        coarse.x = torch.zeros_like(coarse.x)
-        self.vcycle(k + 1)
-        lev.x = self.k.prolong_add(lev.x, coarse.x[1:-1, 1:-1])
-        self._smooth(lev, self.post)
 
     def solve(self, x: torch.Tensor, b: torch.Tensor) -> PoissonStats:
         """Solve A x = b (interior shapes), ``x`` the initial guess.  The solution, with its ghost layer

@@ -213,6 +213,10 @@ class ViscousFlow:
             u_b, v_b, w_b = b.kin.velocity
             rate = max(rate, (abs(u_b) + abs(v_b) + abs(w_b) * b.shape.bound) + 5.0 * self.fluid.nu / g.dx)
         dt = self.fluid.cfl * g.dx / rate
+        for b in self.bodies:  # and a spring's period: at least 40 steps per natural period in the fluid
+            m = b.motion
+            if m.coupled and m.k > 0:
+                dt = min(dt, 2 * math.pi * math.sqrt((m.m + m.ma) / m.k) / 40.0)
         return min(dt, self.fluid.max_dt) if self.fluid.max_dt else dt
 
     def _moments(self):
