@@ -1,16 +1,16 @@
 """Speed of the viscous solver (issue 22, "Speed"): cost per cell-step, its scaling, and PhiFlow 3.4 beside it.
 
 The case is the unbounded-cylinder flow at Re 100 of the validation: a circle of diameter D in a uniform
-inflow U, convective outflow, slip side walls, a 16 D x 8 D domain (nx = 2 ny, D = ny / 8 cells, the
-cylinder's centre at a quarter of the length on the centreline), nu = U D / 100, float32, the Poisson
+inflow U, convective outflow, slip side walls, 16 cells per D at every size (nx = 2 ny: a 16 D x 8 D
+domain at 2^15 cells, 32 D x 16 D at 2^17, 64 D x 32 D at 2^19, so that every size does the same work per
+cell and step; the cylinder's centre at a quarter of the length on the centreline), nu = U D / 100, float32, the Poisson
 solve to FluidParams' default tolerance (the validation's), one thread (OMP_NUM_THREADS=1 and
-torch.set_num_threads(1)).  Every size is the same flow, resolved 16, 32 and 64 cells per D on
-256 x 128 (2^15 cells), 512 x 256 (2^17) and 1024 x 512 (2^19).  Where FluidParams has a ``compile``
+torch.set_num_threads(1)), on 256 x 128 (2^15 cells), 512 x 256 (2^17) and 1024 x 512 (2^19).  Where FluidParams has a ``compile``
 field the torch.compile fast path is switched on (``--no-compile`` leaves it off).
 
 For each size the flow starts impulsively, is spun up for ``--spinup`` convective times D/U (default
 0.25: the boundary layer and the near wake have formed and the Poisson solves are past the start's
-transient; the viscous limit in the CFL step makes that about 14, 36 and 104 steps on the three grids;
+transient; about 14 steps at every size, the same resolution giving the same CFL step;
 the compile happens here too), then ``--steps`` CFL steps are timed one by one.  ``ns_per_cell_step`` is
 their mean wall time over the cell count, ``cpu_ns_per_cell_step`` the same in process CPU time (the
 fairer figure on a loaded machine), ``cycles_per_solve`` the mean V-cycles of the timed steps' Poisson
@@ -76,8 +76,7 @@ PHIFLOW_NY = 256  # 2^17 cells
 CUDA_NY = 512  # 2^19 cells
 U, D, RE = 1.0, 1.0, 100.0  # inflow [m/s], diameter [m], Reynolds number
 NU = U * D / RE
-LENGTH, HEIGHT = 16.0 * D, 8.0 * D  # domain [m]
-CENTRE = (LENGTH / 4.0, HEIGHT / 2.0)
+CELLS_PER_D = 16  # the same resolution at every size: a larger grid is a larger domain, so equal work per cell
 BOUNDS = {"ns_per_cell_step_2^17": 400.0, "scaling_ratio": 1.5, "phiflow_ratio": 3.0}
 
 
@@ -89,8 +88,9 @@ def fluid_params(compile_: bool) -> tuple[FluidParams, bool]:
 
 
 def make_flow(ny: int, fluid: FluidParams, device: str = "cpu") -> ViscousFlow:
-    grid = Grid(2 * ny, ny, HEIGHT / ny, dtype=torch.float32, device=device)
-    body = Body(Circle(D / 2.0), Fixed((*CENTRE, 0.0)), name="cylinder")
+    grid = Grid(2 * ny, ny, D / CELLS_PER_D, dtype=torch.float32, device=device)
+    centre = (grid.width / 4.0, grid.height / 2.0)
+    body = Body(Circle(D / 2.0), Fixed((*centre, 0.0)), name="cylinder")
     return ViscousFlow(grid, Boundaries.channel(U, slip=True), fluid, [body])
 
 
@@ -175,7 +175,7 @@ def time_phiflow(pf, g: Grid, dt: float, steps: int, warmup: int, advect: str, t
     bc = {"x-": pf.vec(x=U, y=0.0), "x+": pf.ZERO_GRADIENT, "y": slip}
     v0 = pf.StaggeredGrid(pf.vec(x=U, y=0.0), bc, bounds=box, x=nx, y=ny)  # the inflow everywhere
     v0 = v0.with_values(pmath.convert(v0.values, pf.TORCH))  # torch-backed, else jit_compile falls back to numpy
-    obstacle = pf.Obstacle(pf.Sphere(x=CENTRE[0], y=CENTRE[1], radius=D / 2.0))
+    obstacle = pf.Obstacle(pf.Sphere(x=g.width / 4.0, y=g.height / 2.0, radius=D / 2.0))
     tol_rms = tol_max * math.sqrt(nx * ny)
     adv = getattr(pf.advect, advect)
 
