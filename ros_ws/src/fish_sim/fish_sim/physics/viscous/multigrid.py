@@ -128,7 +128,8 @@ class MultigridPoisson:
             self.levels.append(Level(lx, ly))
         self._tensors = tuple(lev.tensors for lev in self.levels)
         coarse = self.levels[-1]
-        self._coarse_its = min(self.coarse_iterations, 2 * coarse.n * coarse.m)
+        # CG on an n x m Laplacian converges in O(max(n, m)) steps; each step is unrolled in the compiled V-cycle
+        self._coarse_its = min(self.coarse_iterations, 2 * max(coarse.n, coarse.m) + 8)
 
     def residual(self, lev: Level, x: torch.Tensor) -> torch.Tensor:
         return self.k.residual(x, lev.b, lev.lx, lev.ly, lev.fluid, *self.periodic)
