@@ -31,14 +31,6 @@ from fish_sim.physics.viscous import (
 from fish_sim.physics.viscous.grid import G
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def t64(*values):
     return torch.tensor(values, dtype=torch.float64)
 

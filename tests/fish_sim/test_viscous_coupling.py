@@ -29,14 +29,6 @@ D, RHO = 0.1, 1000.0
 M_D = RHO * math.pi * D**2 / 4  # displaced mass per unit span, = the circle's potential-flow added mass
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def still_spring(mass_ratio, added_mass, y0=0.05 * D, sub_iterations=1, n=32, box=0.4):
     """A cylinder on a spring of 1 Hz (in vacuum) in a closed box of still water, released from y0."""
     m = mass_ratio * M_D

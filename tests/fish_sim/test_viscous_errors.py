@@ -24,14 +24,6 @@ from fish_sim.physics.viscous import (
 from fish_sim.physics.viscous.grid import G
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def box(n=16, dx=0.1, **kw):
     return Grid(n, n, dx, dtype=torch.float64, **kw)
 

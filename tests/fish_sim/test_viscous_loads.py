@@ -17,14 +17,6 @@ Q = 0.5 * RHO * U**2  # dynamic pressure [Pa]
 X0, Y0 = 0.25, 0.2
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 @pytest.fixture(scope="module")
 def stream():
     torch.set_num_threads(1)

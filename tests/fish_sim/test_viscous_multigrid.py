@@ -9,14 +9,6 @@ import torch
 from fish_sim.physics.viscous.multigrid import MultigridPoisson, check_coarsenable, levels_for
 
 
-@pytest.fixture(autouse=True)
-def one_thread():
-    n = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(n)
-
-
 def coefficients(n, m, periodic=(False, False), value=1.0):
     """Face coefficients with one ghost layer: lx[i, j] on the lower x-face of cell (i, j), zero on Neumann sides."""
     lx = torch.zeros(n + 2, m + 2, dtype=torch.float64)
