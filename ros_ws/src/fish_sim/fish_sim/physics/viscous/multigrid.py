@@ -80,8 +80,10 @@ class Level:
 
     @property
     def tensors(self) -> tuple:
+        # the count as a tensor: a compiled V-cycle would otherwise specialise (and recompile) on its value,
+        # which changes whenever a moving body opens or closes a cell
         return (self.lx, self.ly, self.fluid, self.w_red, self.w_black, self.w_jacobi, self.inv_d,
-                max(self.n_fluid, 1.0))
+                self.fluid.sum().clamp(min=1.0))
 
 
 def restrict_coefficients(lx: torch.Tensor, ly: torch.Tensor):
