@@ -242,8 +242,9 @@ def main():
                 out[f"{name}_cells_per_d"] = out.pop("cells_per_d")
                 out[f"{name}_grid"] = out.pop("grid")
             res.update(out)
-            shown = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in out.items()}
+            shown = {k: (float(f"{v:.5g}") if isinstance(v, float) else v) for k, v in out.items()}
             print(f"{name} ({sec:.0f} s): {shown}", flush=True)
+            figures(arrays)  # after every case, so that a run cut short keeps the figures of what finished
     res["blockage_note"] = (f"unbounded-cylinder cases between slip walls {args.width:g} D apart "
                             f"(blockage {1 / args.width:.1%})")
     res["seconds"] = seconds
