@@ -29,6 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from fish_sensing.data import artifact
+from fish_sensing.data.artifact import NotShipped, shipped_dir
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
 from fish_sensing.data.sweep import Job, ensure_registered, run_sweep
 from fish_sensing.paths import data_path
@@ -292,15 +293,6 @@ SHIPPED_UNITS = {
     "{split}_index": "(runs,): index of the run among the split's positions",
     "{split}_sensor_positions": "m, body frame (runs, sensors, 2)",
 }
-
-
-class NotShipped(LookupError):
-    """No shipped dataset holds this configuration (not shipped yet, or simulated with other settings)."""
-
-
-def shipped_dir() -> Path:
-    """fish_sensing/datasets/ in the package (committed files, installed with it)."""
-    return Path(__file__).resolve().parent / "datasets"
 
 
 def shipped_path(config: DatasetConfig, folder: Path | None = None) -> Path:

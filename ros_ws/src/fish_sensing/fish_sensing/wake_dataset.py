@@ -29,6 +29,7 @@ import numpy as np
 
 from fish_sensing import wake_cases
 from fish_sensing.data import artifact
+from fish_sensing.data.artifact import NotShipped, shipped_dir
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
 from fish_sensing.data.sweep import Job, ensure_registered, run_sweep
 from fish_sensing.wake_cases import DataCase
@@ -463,15 +464,6 @@ SHIPPED_UNITS = {
     "seed": "the run's model seed",
     "kutta_vertex": "Kutta solves without a real root in the run (-1: not recorded)",
 }
-
-
-class NotShipped(LookupError):
-    """No shipped dataset holds this configuration (not shipped yet, or simulated with other settings)."""
-
-
-def shipped_dir() -> Path:
-    """fish_sensing/datasets/ in the package (committed files, installed with it)."""
-    return Path(__file__).resolve().parent / "datasets"
 
 
 def shipped_path(config: DatasetConfig, body_case: str, folder: Path | None = None) -> Path:

@@ -188,3 +188,12 @@ def load(path: str | os.PathLike) -> Artifact:
     with np.load(path, allow_pickle=False) as z:
         arrays = {k: z[k] for k in z.files}
     return Artifact(path, arrays, manifest)
+
+
+class NotShipped(LookupError):
+    """No shipped dataset holds this configuration (not shipped yet, or simulated with other settings)."""
+
+
+def shipped_dir() -> Path:
+    """fish_sensing/datasets/ in the package (committed files, installed with it)."""
+    return Path(__file__).resolve().parents[1] / "datasets"
