@@ -170,19 +170,14 @@ def vcycle(x, b, levels, smoother: str, pre: int, post: int, coarse_iterations: 
     return x, residual(x, b, top[0], top[1], top[2], px, py).abs().max()
 
 
-def predictor(u0, v0, dt: float, nu: float, dx: float, bu, bv):
-    """The predictor's B(u⁰ + Δt r(u⁰)) before the boundary conditions."""
-    ru, rv = rhs(u0, v0, nu, dx)
-    return stage(u0, v0, ru, rv, dt, bu, bv)
-
-
-NAMES = ("rhs", "stage", "heun", "divergence", "subtract_gradient", "cfl_rate", "residual", "gauss_seidel",
-         "jacobi", "restrict", "prolong_add", "coarse_cg", "vcycle", "predictor")
+# the kernels the solver and the multigrid call (the V-cycle calls the smoothers, the restriction, the
+# prolongation and the coarse CG itself, inside its one compiled graph)
+NAMES = ("rhs", "stage", "heun", "divergence", "subtract_gradient", "cfl_rate", "residual", "vcycle")
 
 
 @functools.cache
 def kernels(compiled: bool) -> SimpleNamespace:
-    """The kernels as plain functions, or each wrapped by ``torch.compile`` (shapes dynamic)."""
+    """The kernels as plain functions, or each wrapped by ``torch.compile`` (specialised to each grid shape)."""
     fns = {name: globals()[name] for name in NAMES}
     if compiled:
         fns = {name: torch.compile(fn, dynamic=False) for name, fn in fns.items()}

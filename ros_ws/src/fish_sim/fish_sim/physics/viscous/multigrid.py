@@ -75,8 +75,8 @@ class Level:
         self.w_red = self.inv_d * red
         self.w_black = self.inv_d * (1.0 - red)
         self.w_jacobi = 0.8 * self.inv_d  # ω = 4/5, the 5-point stencil's best smoothing weight
-        self.x = torch.zeros(n + 2, m + 2, dtype=d.dtype, device=d.device)
-        self.b = torch.zeros(n, m, dtype=d.dtype, device=d.device)
+        self.x: torch.Tensor | None = None  # the finest level's solution and right-hand side, set by solve()
+        self.b: torch.Tensor | None = None
 
     @property
     def tensors(self) -> tuple:
@@ -156,7 +156,6 @@ class MultigridPoisson:
             res = float(r)
             if res != res:
                 break
-        top.x = x
-        top.x = wrap(top.x, *self.periodic)
+        top.x = wrap(x, *self.periodic)
         self.stats = PoissonStats(cycles, res0, res, res <= self.tol)
         return self.stats
