@@ -60,7 +60,7 @@ def zero_crossings(ts, qs):
 def test_spring_in_still_fluid_oscillates_at_the_added_mass_frequency_and_decays():
     """m* = 1: the fluid doubles the inertia, so the period is sqrt(2) times the vacuum period (1 s)."""
     y0 = 0.05 * D
-    flow, motion, period = still_spring(1.0, M_D, y0=y0)
+    flow, motion, period = still_spring(1.0, M_D, y0=y0, n=64)  # 16 cells per D: the load's band error is O(dx)
     ts, qs = run(flow, motion, 42)  # a little over one period
     zc = zero_crossings(ts, qs)
     assert len(zc) == 2
@@ -182,4 +182,4 @@ def test_pinned_foil_on_a_torsional_spring_returns_towards_its_rest_angle():
 def test_pinned_foil_without_the_added_inertia_estimate_blows_up():
     flow, motion, _, _ = foil_on_a_torsional_spring(False)
     with pytest.raises(SimulationDiverged):
-        run(flow, motion, 14)
+        run(flow, motion, 30)

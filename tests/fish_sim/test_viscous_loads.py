@@ -117,7 +117,7 @@ def test_heaving_cylinder_feels_its_added_mass():
     accel = -amp * w**2 * math.cos(w * flow.time)
     ratio = body.load.fy / (-m_a * accel)
     assert 0.95 < ratio < 1.3
-    assert abs(body.load.fx) < 1e-6 * abs(body.load.fy)
+    assert abs(body.load.fx) < 1e-4 * abs(body.load.fy)  # symmetric but for the Poisson tolerance (2e-5)
 
 
 @pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
@@ -136,3 +136,65 @@ def test_pressure_is_relative_to_the_domain_mean(dtype):
         mean = float((p * fluid).sum() / fluid.sum())
         spread = float(((p - mean) * fluid).abs().max())
         assert abs(mean) < 1e-3 * spread
+
+
+# ---- the control volume's momentum balance (control_volume.py) on fields with exact answers -------------
+def _field_grid():
+    return Grid(40, 30, 0.01, origin=(-0.2, -0.15), dtype=torch.float64)
+
+
+def test_control_volume_pressure_gradient_gives_minus_its_gradient_times_the_area():
+    """p = a x + b y, fluid at rest: ∮ -p n ds = -(a, b) A exactly (the sides' midpoint rule is exact
+    for linear p); the moment about the box's centre vanishes."""
+    from fish_sim.physics.viscous import control_volume as cv
+
+    g = _field_grid()
+    xc, yc = g.axes("cell")
+    X, Y = torch.meshgrid(xc.double(), yc.double(), indexing="ij")
+    p = 3.0 * X - 2.0 * Y
+    box = cv.box_around(g, (0.0, 0.0), 0.05, 2.0)
+    area = (box.i1 - box.i0) * (box.j1 - box.j0) * g.dx**2
+    centre = (g.origin[0] + ((box.i0 + box.i1) / 2 - 2) * g.dx, g.origin[1] + ((box.j0 + box.j1) / 2 - 2) * g.dx)
+    fx, fy, mz = cv.surface_flux(box, g, g.zeros(), g.zeros(), p, 1e-3, RHO, centre)
+    assert fx == pytest.approx(-3.0 * area, rel=1e-12)
+    assert fy == pytest.approx(2.0 * area, rel=1e-12)
+    assert abs(mz) < 1e-12
+
+
+def test_control_volume_uniform_shear_and_uniform_stream_exert_nothing():
+    """u = γ y (uniform shear: the stress is the same on opposite sides) and a uniform stream (momentum in
+    = momentum out): no force and no moment on whatever the box holds."""
+    from fish_sim.physics.viscous import control_volume as cv
+
+    g = _field_grid()
+    xu, yu = g.axes("u")
+    box = cv.box_around(g, (0.01, -0.02), 0.04, 2.0)
+    shear = (2.5 * yu.double()).view(1, -1).expand(g.shape).clone()
+    for u, v in ((shear, g.zeros()), (g.zeros() + 1.5, g.zeros() - 0.5)):
+        fx, fy, mz = cv.surface_flux(box, g, u, v, g.zeros(), 1e-3, RHO, (0.0, 0.0))
+        assert abs(fx) < 1e-10 and abs(fy) < 1e-10 and abs(mz) < 1e-10
+
+
+def test_control_volume_charges_the_fluids_momentum_change_to_the_body():
+    """A uniform stream in the box speeding up by (0.2, -0.1) m/s in 0.1 s: the body inside must have pushed
+    the fluid, F = -ρ A δu / Δt (A the box's area), with the moment of that about the box's centre zero."""
+    from fish_sim.physics.viscous import control_volume as cv
+
+    g = _field_grid()
+    box = cv.box_around(g, (0.0, 0.0), 0.05, 2.0)
+    area = (box.i1 - box.i0) * (box.j1 - box.j0) * g.dx**2
+    centre = (g.origin[0] + ((box.i0 + box.i1) / 2 - 2) * g.dx, g.origin[1] + ((box.j0 + box.j1) / 2 - 2) * g.dx)
+    one = g.zeros() + 1.0
+    start = cv.Snapshot(g.zeros() + 1.0, g.zeros(), one, one)
+    ld = cv.load(box, g, g.zeros() + 1.2, g.zeros() - 0.1, g.zeros(), one, one, start, 0.1, 1e-3, RHO, centre)
+    assert ld.fx == pytest.approx(-RHO * area * 0.2 / 0.1, rel=1e-12)
+    assert ld.fy == pytest.approx(RHO * area * 0.1 / 0.1, rel=1e-12)
+    assert abs(ld.mz) < 1e-9 * abs(ld.fx) * 0.1
+    # without a start the load is the surface's alone: nothing for a uniform stream
+    assert cv.load(box, g, one, one, g.zeros(), one, one, None, 0.1, 1e-3, RHO, centre).fx == pytest.approx(0.0, abs=1e-12)
+
+
+def test_bodies_too_close_for_their_control_volumes_are_refused():
+    bodies = [Body(Circle(D / 2), Fixed((0.2, 0.2, 0.0)), name="a"), Body(Circle(D / 2), Fixed((0.31, 0.2, 0.0)), name="b")]
+    with pytest.raises(ValueError, match="'a' and 'b' are too close"):
+        ViscousFlow(Grid(64, 40, D / 10), Boundaries.channel(U), FluidParams(nu=1e-3, density=RHO), bodies=bodies)

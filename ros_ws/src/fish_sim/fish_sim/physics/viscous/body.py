@@ -12,7 +12,6 @@ from dataclasses import dataclass
 
 import torch
 
-from .bdim import kernel
 from .grid import G, Grid
 from .motion import Fixed, Kinematics, Load, Motion
 
@@ -129,41 +128,3 @@ class Body:
             vel_u=torch.as_tensor(vu, dtype=torch.float64).expand_as(Xi[0::2, 1::2]).to(t).contiguous(),
             vel_v=torch.as_tensor(vv, dtype=torch.float64).expand_as(Xi[1::2, 0::2]).to(t).contiguous(),
         )
-
-
-def integrate_load(fp: Footprint, p: torch.Tensor, u: torch.Tensor, v: torch.Tensor, dx: float, nu: float,
-                   density: float, eps: float) -> Load:
-    """Pressure and viscous force and moment on a body from the fields around it (kernel-weighted).
-
-    F = Σ_cells (-p n + 2 τ·n) K(d/ε) Δx/ε with τ = ρν (∇u + ∇uᵀ) at the cell centres and K the BDIM
-    kernel: a surface integral smeared over the kernel's band.  The factor 2 on the shear: across the
-    band BDIM's velocity is u = μ0 u_f + μ1 ∂u_f/∂n with u_f ≈ γ d the fluid's profile, whose gradient
-    γ (μ0 + d μ0' - d K) has the kernel-weighted mean γ/2 (μ0 - 1/2, d K and d K² are odd in d), so the
-    smeared integral of τ alone sees half the wall shear.  Moment about the body-frame origin.
-    """
-    bi, bj = fp.box
-    wgt = kernel(fp.d_c / eps) * (dx / eps)
-    pc = p[bi, bj]
-    # velocity gradients at cell centres
-    uc = 0.5 * (u[fp.i0 - 1:fp.i1 + 1, fp.j0 - 1:fp.j1 + 1] + u[fp.i0:fp.i1 + 2, fp.j0 - 1:fp.j1 + 1])
-    vc = 0.5 * (v[fp.i0 - 1:fp.i1 + 1, fp.j0 - 1:fp.j1 + 1] + v[fp.i0 - 1:fp.i1 + 1, fp.j0:fp.j1 + 2])
-    dudx = (u[fp.i0 + 1:fp.i1 + 1, bj] - u[bi, bj]) / dx
-    dvdy = (v[bi, fp.j0 + 1:fp.j1 + 1] - v[bi, bj]) / dx
-    dudy = (uc[1:-1, 2:] - uc[1:-1, :-2]) / (2 * dx)
-    dvdx = (vc[2:, 1:-1] - vc[:-2, 1:-1]) / (2 * dx)
-    mu = density * nu
-    mu = 2.0 * mu  # the band sees half the wall shear (docstring)
-    txx, tyy, txy = 2 * mu * dudx, 2 * mu * dvdy, mu * (dudy + dvdx)
-    fx_ = (-pc * fp.nx_c + txx * fp.nx_c + txy * fp.ny_c) * wgt
-    fy_ = (-pc * fp.ny_c + txy * fp.nx_c + tyy * fp.ny_c) * wgt
-    x0, y0, _ = fp.kin.pose
-    mz = ((fp.x_c - x0) * fy_ - (fp.y_c - y0) * fx_).sum()
-    return Load(float(fx_.sum()), float(fy_.sum()), float(mz), (x0, y0))
-
-
-def pressure_load(fp: Footprint, p: torch.Tensor, dx: float, eps: float) -> tuple[float, float]:
-    """The pressure part alone of the force [N/m]: -Σ p n K(d/ε) Δx/ε."""
-    bi, bj = fp.box
-    wgt = kernel(fp.d_c / eps) * (dx / eps)
-    pc = p[bi, bj]
-    return float(-(pc * fp.nx_c * wgt).sum()), float(-(pc * fp.ny_c * wgt).sum())

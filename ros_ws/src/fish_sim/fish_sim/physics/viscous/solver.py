@@ -32,7 +32,8 @@ import torch
 from fish_sim.physics.panel.errors import SimulationDiverged
 
 from . import bdim
-from .body import Body, Footprint, integrate_load
+from . import control_volume as cv
+from .body import Body, Footprint
 from .boundaries import Boundaries, Inflow, VelocityBC, inflow_profile
 from .grid import G, Grid
 from .kernels import kernels
@@ -121,6 +122,7 @@ class ViscousFlow:
         self.m1xu, self.m1yu, self.m1xv, self.m1yv = (grid.zeros() for _ in range(4))
         self.vbu, self.vbv = grid.zeros(), grid.zeros()
         self.poisson: MultigridPoisson | None = None
+        self.cv_margin = self._control_volume_margin()
         self._measure([b.kin for b in self.bodies])
         self.dt_next = self.stable_dt()
 
@@ -143,6 +145,28 @@ class ViscousFlow:
             self.v.fill_(float(v0))
         if not (torch.isfinite(self.u).all() and torch.isfinite(self.v).all()):
             raise ValueError("initial velocity must be finite")
+
+    def _boxes(self, kins: list[Kinematics], margin: float) -> list[cv.Box]:
+        return [cv.box_around(self.grid, k.pose[:2], b.shape.bound, margin) for b, k in zip(self.bodies, kins)]
+
+    def _control_volume_margin(self) -> float:
+        """Cells between each body's bounding circle and its control volume: ε + 2 (past the kernel's band
+        and its differences), or ε + 1 where two bodies stand so close that the wider boxes would overlap."""
+        kins = [b.kin for b in self.bodies]
+        for margin in (self.fluid.eps + 2.0, self.fluid.eps + 1.0):
+            if self._overlap(self._boxes(kins, margin)) is None:
+                return margin
+        a, b = self._overlap(self._boxes(kins, self.fluid.eps + 1.0))
+        raise ValueError(f"bodies {self.bodies[a].name!r} and {self.bodies[b].name!r} are too close to measure their "
+                         f"loads apart: their bounding circles must stay {2 * self.fluid.eps + 2:g} cells apart")
+
+    @staticmethod
+    def _overlap(boxes):
+        for a in range(len(boxes)):
+            for b in range(a + 1, len(boxes)):
+                if boxes[a].overlaps(boxes[b]):
+                    return a, b
+        return None
 
     def _measure(self, kins: list[Kinematics]) -> None:
         """Imprint every body at ``kins`` on the BDIM fields; rebuild the Poisson levels."""
@@ -261,9 +285,19 @@ class ViscousFlow:
             p[:, :G] = p[:, G:G + 1]
             p[:, ny + G:] = p[:, ny + G - 1:ny + G]
 
-    def _loads(self, u, v) -> list[Load]:
+    def _loads(self, u, v, start: cv.Snapshot, dt: float) -> list[Load]:
+        """Each body's load from the momentum balance of its control volume (control_volume.py) at the
+        fields (u, v, self.p), the step's start ``start`` and length ``dt``."""
         f = self.fluid
-        return [integrate_load(b.footprint, self.p, u, v, self.grid.dx, f.nu, f.density, f.eps) for b in self.bodies]
+        kins = [b.footprint.kin for b in self.bodies]
+        boxes = self._boxes(kins, self.cv_margin)
+        pair = self._overlap(boxes)
+        if pair is not None:
+            a, b = (self.bodies[i].name for i in pair)
+            raise SimulationDiverged(f"bodies {a!r} and {b!r} came too close to measure their loads apart at "
+                                     f"t = {self.time:.6g} s (step {self.steps})")
+        return [cv.load(box, self.grid, u, v, self.p, self.m0u, self.m0v, start, dt, f.nu, f.density, k.pose[:2])
+                for box, k in zip(boxes, kins)]
 
     def step(self, dt: float | None = None) -> float:
         """Advance one step of ``dt`` [s] (default: the CFL step); returns the Δt taken."""
@@ -282,6 +316,7 @@ class ViscousFlow:
         moving = [b.moving for b in self.bodies]
         coupled = any(b.motion.coupled for b in self.bodies)
         u0, v0 = self.u, self.v
+        start = cv.Snapshot(u0, v0, *((self.m0u.clone(), self.m0v.clone()) if any(moving) else (self.m0u, self.m0v)))
         # predictor
         ru, rv = k.rhs(u0, v0, nu, dx)
         if any(moving):
@@ -296,7 +331,7 @@ class ViscousFlow:
         # corrector
         ru, rv = k.rhs(us, vs, nu, dx)
         passes = self.fluid.sub_iterations if coupled else 1
-        loads = self._loads(us, vs) if coupled else None
+        loads = self._loads(us, vs, start, dt) if coupled else None
         for n in range(passes):
             if coupled:
                 self._measure([b.motion.correct(t, dt, ld) if b.motion.coupled else b.footprint.kin
@@ -309,12 +344,12 @@ class ViscousFlow:
             u1, v1 = self._project(u1, v1, 0.5 * dt)
             self.bc.apply(u1, v1)
             if coupled and n + 1 < passes:
-                loads = self._loads(u1, v1)
+                loads = self._loads(u1, v1, start, dt)
         self.u, self.v = u1, v1
         for b in self.bodies:
             b.motion.accept()
             b.kin = b.footprint.kin
-        for b, ld in zip(self.bodies, self._loads(self.u, self.v)):
+        for b, ld in zip(self.bodies, self._loads(self.u, self.v, start, dt)):
             b.load = ld
         self.time = t + dt
         self.steps += 1
