@@ -4,7 +4,8 @@ Cases (fish_sim.physics.viscous.validation), every one at about ``--cells-per-d`
 Taylor-Green decay on 32², 64², 128² (observed order), the divergence after a step, Schäfer & Turek
 2D-1 and 2D-2, the cylinder at Re 40 and Re 100 between slip walls ``--width`` diameters apart (the
 blockage is printed), the added mass of a circle oscillating in fluid at rest against Stokes-Wang, and a
-free cylinder at m* = 1 on a spring at Re 100 for 200 convective times.  Cases run in ``--processes``
+free cylinder at m* = 1 on a spring at Re 100 for 200 convective times; and 2D-1 once more at 1.6 times
+the resolution (``st1_fine_*``, how the error falls with the grid).  Cases run in ``--processes``
 worker processes, one torch thread each, through ``torch.compile`` unless ``--eager``.  Figures go to
 out/figures/viscous/.  The last line is one JSON object with the issue's keys and ``bounds``.
 
@@ -30,7 +31,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "ros_ws" / "src" / "fish_sim"))
 FIG = ROOT / "out" / "figures" / "viscous"
 
-CASES = ("tgv", "st1", "st2", "cyl40", "cyl100", "added_mass", "viv")
+CASES = ("tgv", "st1", "st2", "cyl40", "cyl100", "added_mass", "viv", "st1_fine")
 
 BOUNDS = {  # key: (reference, allowed relative error) or a bound
     "tgv_order": (">=", 1.8),
@@ -101,6 +102,10 @@ def run_case(name, n, width, quick, compiled):
             out["st2_dp"] = float(np.mean([np.interp(t, ser.t, ser.dp) for t in t_half])) if t_half else float("nan")
             arrays["st2_vorticity"] = _field(flow, 0.0, 2.2, 0.0, 0.41)
         arrays[name] = (ser.t, ser.cd, ser.cl)
+    elif name == "st1_fine":  # convergence: 2D-1 again at 1.6 times the resolution (not a bound)
+        flow, ser = V.schafer_turek(1, 1.6 * n, 6.0 * s, compile=compiled)
+        out["st1_fine_cells_per_d"] = 0.1 / flow.grid.dx
+        out["st1_fine_cd"], out["st1_fine_dp"] = float(ser.cd[-1]), float(ser.dp[-1])
     elif name in ("cyl40", "cyl100"):
         re = 40.0 if name == "cyl40" else 100.0
         dur = (40.0 if re == 40 else 120.0) * s
