@@ -128,6 +128,8 @@ register(
 
 
 def _build_obstacle(v, seed):
+    if v["fluid"] == "viscous":
+        return _build_obstacle_viscous(v, seed)
     from fish_sim.models import PanelModel, Truth, lateral_line_on
     from fish_sim.physics.panel import geometry
     from fish_sim.physics.panel.dynamics import PinnedChain, Prescribed, fixed
@@ -162,6 +164,43 @@ def _build_obstacle(v, seed):
     return PanelModel(sim, v["dt"], body=0, torque_body=None, lateral_line=sensors, truth=truth)
 
 
+def _build_obstacle_viscous(v, seed):
+    """§5.2 on the viscous fluid: the foil's body frame is its centroid (as the panel variant's), pinned at
+    its leading edge at the origin; the plate fixed at (-b, d); lengths in m (chords at the defaults)."""
+    from fish_sim.models import Truth
+    from fish_sim.physics.viscous import Body, Fixed, FluidParams, Rectangle, TorsionalSpring, ViscousFlow, naca4
+    from fish_sim.viscous_model import (
+        Joint,
+        ViscousLateralLine,
+        ViscousModel,
+        dtype_of,
+        polygon_inertia,
+        sensor_positions,
+        stream_boundaries,
+        stream_grid,
+    )
+
+    chord, U, rho = v["chord"], v["U_inf"], v["density"]
+    dx = chord / v["cells_per_chord"]
+    grid = stream_grid(v["domain_length"], v["domain_width"], dx, v["upstream"], dtype_of(v["dtype"]))
+    foil = naca4("0018", chord, 160)
+    le = foil.vertices[np.argmax(foil.vertices[:, 0])]
+    inertia = polygon_inertia(foil.vertices, rho, about=le)  # the foil's density is the fluid's (§5.2)
+    added = rho * math.pi * (0.5 * chord) ** 4 * (1.0 / 8.0 + 1.0)  # a plate pitching about its leading edge
+    pin = TorsionalSpring(inertia, v["k"], v["c"], pivot=(0.0, 0.0), pivot_body=tuple(le), theta_rest=math.pi,
+                          added_inertia=added)
+    bodies = [Body(foil, pin, "foil"), Body(Rectangle(v["plate_width"], v["plate_height"]), Fixed((-v["b"], v["d"], 0.0)), "plate")]
+    nu = U * chord / v["Re"]
+    fluid = FluidParams(nu=nu, density=rho, **_viscous_numerics(v, U))
+    flow = ViscousFlow(grid, stream_boundaries(U), fluid, bodies)
+    positions = sensor_positions(foil, v["n_sensors"], v["sensor_layout"])
+    ll = ViscousLateralLine(flow, 0, positions, (grid.origin[0] + 3 * dx, 0.0), v["pressure_noise"], seed)
+    names = ("b", "d", "U_inf", "k", "c", "Re", "nu", "inertia")
+    truth = Truth(names, (v["b"], v["d"], U, v["k"], v["c"], v["Re"], nu, inertia), ("fluid",), ("viscous",))
+    return ViscousModel(flow, v["dt"], 0, ll, truth, reference=(U, chord), joints=(Joint("foil_pin", 0, "pitch", math.pi),),
+                        name="obstacle (viscous)")
+
+
 register(
     Scenario(
         name="obstacle",
@@ -194,6 +233,18 @@ register(
                 "and estimators were made)",
                 choices=("implicit", "lagged"),
             ),
+            ParamSpec("fluid", "panel", "fluid: the vortex panel method, or the viscous solver (the parameters "
+                      "below; the panel ones above are then unused)", choices=("panel", "viscous")),
+            ParamSpec("Re", 1000.0, "viscous: Reynolds number U_inf chord / nu (the seed's 10 000)", 1.0, 1e5),
+            ParamSpec("cells_per_chord", 16, "viscous: grid cells per chord", 4, 200),
+            ParamSpec("domain_length", 16.0, "viscous: domain length [m] (the seed's 30)", 4.0, 400.0),
+            ParamSpec("domain_width", 8.0, "viscous: domain width between the slip walls [m] (the seed's 16)", 2.0, 200.0),
+            ParamSpec("upstream", 10.0, "viscous: inlet upstream of the leading edge [m] (the seed's 14)", 1.0, 200.0),
+            ParamSpec("sensor_layout", "arc", "viscous: sensors evenly spaced in arc length (as the panel "
+                      "variant's), or in x on both sides (§5.2's wording)", choices=("arc", "horizontal")),
+            ParamSpec("cfl", 0.8, "viscous: CFL number of the solver's step", 0.05, 1.0),
+            ParamSpec("compile", True, "viscous: fuse the kernels with torch.compile (the first steps pay minutes)"),
+            ParamSpec("dtype", "float32", "viscous: floating-point type of the fields", choices=("float32", "float64")),
         ),
         build=_build_obstacle,
         rates=_rates(40.0, lateral_line=True),
@@ -348,5 +399,139 @@ register(
         ),
         build=_build_wake_tunnel,
         rates=_rates(30.0),
+    )
+)
+
+
+# --- viscous-fluid scenarios (fish_sim.physics.viscous; the model is fish_sim.viscous_model) -----------
+
+
+def _viscous_numerics(v, speed: float) -> dict:
+    """The FluidParams keywords shared by the viscous scenarios."""
+    return {"cfl": v["cfl"], "compile": v["compile"], "reference_speed": speed}
+
+
+def _stream_params(length: float, width: float, upstream: float, unit: str) -> tuple[ParamSpec, ...]:
+    """Domain, resolution and numerics of a viscous channel scenario (lengths in ``unit``)."""
+    return (
+        ParamSpec("cells_per_d", 20, f"grid cells per {unit} (the viscous validation bench's resolution)", 4, 100),
+        ParamSpec("length", length, f"domain length [{unit}] (the seed's 60)", 4.0, 400.0),
+        ParamSpec("width", width, f"domain width between the slip walls [{unit}] (the seed's 30)", 2.0, 200.0),
+        ParamSpec("upstream", upstream, f"inlet upstream of the origin [{unit}] (the seed's 20)", 1.0, 200.0),
+        ParamSpec("cfl", 0.8, "CFL number of the solver's step", 0.05, 1.0),
+        ParamSpec("compile", True, "fuse the solver's kernels with torch.compile (the first steps pay minutes)"),
+        ParamSpec("dtype", "float32", "floating-point type of the fields", choices=("float32", "float64")),
+    )
+
+
+def _lateral_line_params(n: int) -> tuple[ParamSpec, ...]:
+    return (
+        ParamSpec("n_surface", n, "lateral-line points on the downstream body (80: the seed's mesh; 10: its "
+                  "sensor array)", 1, 400),
+        ParamSpec("sensor_layout", "arc", "sensors evenly spaced in arc length, or in x on both sides (§5.2)",
+                  choices=("arc", "horizontal")),
+        ParamSpec("pressure_noise", 0.0, "lateral-line noise std [Pa]", 0.0, 1e4),
+    )
+
+
+def _cylinder_flow(v, seed, bodies, kick, truth, joints, name):
+    """A stream of U = ``speed`` past ``bodies`` (the last one senses), lengths in diameters D."""
+    from fish_sim.physics.viscous import FluidParams, ViscousFlow
+    from fish_sim.viscous_model import (
+        ViscousLateralLine,
+        ViscousModel,
+        dtype_of,
+        sensor_positions,
+        stream_boundaries,
+        stream_grid,
+    )
+
+    D, U = v["D"], v["speed"]
+    dx = D / v["cells_per_d"]
+    grid = stream_grid(v["length"] * D, v["width"] * D, dx, v["upstream"] * D, dtype_of(v["dtype"]))
+    fluid = FluidParams(nu=U * D / v["Re"], density=v["density"], **_viscous_numerics(v, U))
+    flow = ViscousFlow(grid, stream_boundaries(U), fluid, bodies, initial=kick)
+    sensing = len(bodies) - 1
+    positions = sensor_positions(bodies[sensing].shape, v["n_surface"], v["sensor_layout"])
+    ll = ViscousLateralLine(flow, sensing, positions, (grid.origin[0] + 3 * dx, 0.0), v["pressure_noise"], seed)
+    return ViscousModel(flow, v["dt"], sensing, ll, truth, reference=(U, D), joints=joints, name=name)
+
+
+def _build_prism_cylinder(v, seed):
+    from fish_sim.models import Truth
+    from fish_sim.physics.viscous import Body, Circle, Fixed, Rectangle, TransverseSpring
+    from fish_sim.viscous_model import Joint, wake_kick
+
+    D, U = v["D"], v["speed"]
+    spring = TransverseSpring.reduced(v["m_star"], v["zeta"], v["U_star"], D, U, v["density"], pose=(v["gap"] * D, 0.0, 0.0))
+    bodies = [Body(Rectangle(D, D), Fixed((0.0, 0.0, 0.0)), "prism"), Body(Circle(0.5 * D), spring, "cylinder")]
+    names = ("U_star", "m_star", "zeta", "Re", "gap", "D", "speed", "density")
+    fn = U / (v["U_star"] * D)
+    truth = Truth(names + ("f_n", "m", "k", "c"), tuple(float(v[n]) for n in names) + (fn, spring.m, spring.k, spring.c))
+    kick = wake_kick(1.5 * D, 0.3 * D, U, D)
+    return _cylinder_flow(v, seed, bodies, kick, truth, (Joint("cylinder_y", 1, "y"),), "prism_cylinder")
+
+
+register(
+    Scenario(
+        name="prism_cylinder",
+        description="§6.2.1, Fig. 6.1: a circular cylinder free across the stream on a spring and damper (eq. 6.3) "
+        "5 D behind a stationary square prism, Re = 100 (viscous fluid)",
+        params=(
+            ParamSpec("U_star", 9.0, "reduced velocity U* = U / (f_n D) (§6.2.1)", 1.0, 15.0),
+            ParamSpec("m_star", 10.0, "mass ratio m* = m / (rho pi D^2 / 4)", 0.1, 1000.0),
+            ParamSpec("zeta", 0.2, "damping ratio zeta = c / (2 sqrt(k m))", 0.0, 2.0),
+            ParamSpec("Re", 100.0, "Reynolds number U D / nu", 1.0, 1000.0),
+            ParamSpec("gap", 5.0, "centre-to-centre gap S/D, prism to cylinder", 1.5, 50.0),
+            ParamSpec("D", 1.0, "prism side and cylinder diameter D [m]", 1e-3, 100.0),
+            ParamSpec("speed", 1.0, "free stream U [m/s]", 1e-3, 100.0),
+            ParamSpec("density", 1.0, "fluid density [kg/m^3]", 1e-3, 1e4),
+            *_stream_params(30.0, 15.0, 10.0, "D"),
+            *_lateral_line_params(80),
+            ParamSpec("dt", 0.1, "sampling step [s] (several solver steps; 0.1 D/U at the defaults)", 1e-3, 10.0),
+        ),
+        build=_build_prism_cylinder,
+        rates=_rates(10.0, lateral_line=True),
+    )
+)
+
+
+def _build_tandem_cylinders(v, seed):
+    from fish_sim.models import Truth
+    from fish_sim.physics.viscous import Body, Circle, heave
+    from fish_sim.viscous_model import Joint
+
+    D, U = v["D"], v["speed"]
+    amp, omega = v["A"] * D, v["omega"] * U / D
+    bodies = [
+        Body(Circle(0.5 * D), heave(amp, omega, (0.0, 0.0, 0.0)), "upstream"),
+        Body(Circle(0.5 * D), heave(-amp, omega, (v["gap"] * D, 0.0, 0.0)), "downstream"),  # anti-phase
+    ]
+    names = ("A", "omega", "gap", "Re", "D", "speed", "density")
+    truth = Truth(names, tuple(float(v[n]) for n in names))
+    joints = (Joint("upstream_y", 0, "y"), Joint("downstream_y", 1, "y"))
+    return _cylinder_flow(v, seed, bodies, None, truth, joints, "tandem_cylinders")
+
+
+register(
+    Scenario(
+        name="tandem_cylinders",
+        description="§6.2.1, Fig. 6.2: two cylinders 2.5 D apart heaving across the stream in anti-phase, "
+        "y = +-A sin(omega t), Re = 100 (viscous fluid)",
+        params=(
+            ParamSpec("A", 0.5, "heave amplitude A [D] (the seed's 0.1 ... 1.0)", 0.1, 1.0),
+            ParamSpec("omega", 1.04, "heave frequency omega [rad per D/U] (the seed's 1.04 rad/s at D = 1 m, "
+                      "U = 1 m/s)", 0.01, 10.0),
+            ParamSpec("gap", 2.5, "centre-to-centre gap S/D", 1.2, 50.0),
+            ParamSpec("Re", 100.0, "Reynolds number U D / nu", 1.0, 1000.0),
+            ParamSpec("D", 1.0, "cylinder diameter D [m]", 1e-3, 100.0),
+            ParamSpec("speed", 1.0, "free stream U [m/s]", 1e-3, 100.0),
+            ParamSpec("density", 1.0, "fluid density [kg/m^3]", 1e-3, 1e4),
+            *_stream_params(30.0, 15.0, 10.0, "D"),
+            *_lateral_line_params(80),
+            ParamSpec("dt", 0.1, "sampling step [s] (several solver steps; 0.1 D/U at the defaults)", 1e-3, 10.0),
+        ),
+        build=_build_tandem_cylinders,
+        rates=_rates(10.0, lateral_line=True),
     )
 )

@@ -119,6 +119,8 @@ class SimulatorNode(Node):
         self.paused = bool(self._get("start_paused"))
         self.torque = TorqueInput(self._get("torque_limit"), self._get("torque_timeout"))
         self.stats = {"max_step_lag_ms": 0.0, "overruns": 0, "steps": 0, "refused_requests": 0}
+        self.stopped: str | None = None  # the diagnosis of a simulation that diverged
+        self._rtf = float(self._get("real_time_factor"))
 
         # Real time: the sensor-data profile, as drivers publish. Lockstep: reliable, since a lost
         # sample would stall the controller that closes the loop (a reliable publisher also serves
@@ -189,7 +191,9 @@ class SimulatorNode(Node):
         self._lockstep_torque = 0.0
         self.trail = Path()
         self.trail.header.frame_id = self.frame_id
+        self.stopped = None
         self._anchor()
+        self._pace = (time.monotonic(), self.sim.time)  # the achieved real-time factor's last (wall, sim)
         if self.publish_tf:
             sensors = model.lateral_line_positions() if hasattr(model, "lateral_line_positions") else None
             self.pub_tf_static.publish(conv.static_transforms(sensors, stamp(self.sim.time), self.child_frame_id))
@@ -267,6 +271,7 @@ class SimulatorNode(Node):
 
     def _stop_diverged(self, err: Exception) -> None:
         self.get_logger().error(f"simulation stopped: {err}")
+        self.stopped = str(err)
         self.paused = True
 
     # --- messages ---------------------------------------------------------------------
@@ -339,19 +344,37 @@ class SimulatorNode(Node):
             elif topic == "clock":
                 self.pubs[topic].publish(Clock(clock=t))
 
+    def _achieved_rate(self) -> float | None:
+        """Simulated seconds per wall second since the last call (None when no wall time passed)."""
+        now, sim_now = time.monotonic(), self.sim.time
+        wall0, sim0 = self._pace
+        self._pace = (now, sim_now)
+        return (sim_now - sim0) / (now - wall0) if now > wall0 else None
+
     def _publish_diagnostics(self) -> None:
-        """Health of the simulator once per wall second: lag, overruns, refused inputs."""
+        """Health of the simulator once per wall second: lag, overruns, the achieved real-time factor,
+        refused inputs, and why a diverged simulation stopped."""
         t = self.torque.stats
+        achieved = self._achieved_rate()
         level = DiagnosticStatus.OK
         message = "running"
         if self.paused:
             level, message = DiagnosticStatus.WARN, "paused"
         if self.stats["overruns"]:
             level, message = DiagnosticStatus.WARN, f"could not keep up {self.stats['overruns']} time(s)"
+        slow = not (self.lockstep or self.paused) and achieved is not None and achieved < 0.9 * self._rtf
+        if slow and self.stats["overruns"]:
+            level = DiagnosticStatus.WARN
+            message = (f"slower than real time: {achieved:.3g} simulated s per wall s against the requested "
+                       f"{self._rtf:g} (could not keep up {self.stats['overruns']} time(s))")
+        if self.stopped is not None:
+            level, message = DiagnosticStatus.ERROR, f"simulation stopped: {self.stopped}"
         values = {
             "scenario": self.scenario.name,
             "time_mode": "lockstep" if self.lockstep else "realtime",
             "sim_time": f"{self.sim.time:.6f}",
+            "real_time_factor": "" if self.lockstep else f"{self._rtf:g}",
+            "achieved_real_time_factor": "" if achieved is None else f"{achieved:.4g}",
             "steps": str(self.sim.steps),
             "max_step_lag_ms": f"{self.stats['max_step_lag_ms']:.3f}",
             "overruns": str(self.stats["overruns"]),
@@ -422,6 +445,7 @@ class SimulatorNode(Node):
         self.paused = bool(request.data)
         if not self.paused:
             self._anchor()
+            self._pace = (time.monotonic(), self.sim.time)
         response.success = True
         response.message = "paused" if self.paused else "running"
         return response
