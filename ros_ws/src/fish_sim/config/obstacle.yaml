@@ -13,3 +13,15 @@
       n_sensors: 10
       dt: 0.0125
       coupling: lagged       # implicit | lagged: added mass of the foil near the plate (as the shipped data)
+      # The fluid: panel (the vortex panel method, inviscid, faster than real time) or viscous (2D
+      # Navier-Stokes, the seed's own flow; on a CPU far slower than real time). Only viscous reads these:
+      fluid: panel
+      Re: 1000.0             # U_inf chord / nu; the seed's is 10 000 (nu = 0.001), out of reach on a CPU
+      cells_per_chord: 16    # grid cells per chord (the plate is then 1.6 cells thick)
+      domain_length: 16.0    # [m]; the seed's 30
+      domain_width: 8.0      # [m] between the slip walls; the seed's 16
+      upstream: 10.0         # [m] inlet to the leading edge (b up to 9 fits); the seed's 14
+      sensor_layout: arc     # arc (as the panel variant) | horizontal (evenly spaced in x, both sides)
+      cfl: 0.8
+      compile: true          # torch.compile the solver's kernels (the first steps take minutes)
+      dtype: float32
