@@ -1,0 +1,177 @@
+"""The viscous scenarios (prism_cylinder, tandem_cylinders, obstacle with fluid=viscous) as library models,
+without DDS, on very coarse grids (4-5 cells per D, a few D of domain, eager kernels)."""
+
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from fish_sim import scenario as scenarios
+from fish_sim.models import P_ATM, PanelModel, SimulationDiverged
+from fish_sim.physics.viscous import Circle, naca4
+from fish_sim.physics.viscous.multigrid import check_coarsenable
+from fish_sim.viscous_model import ViscousModel, polygon_inertia, sensor_positions, stream_grid
+
+#: Coarse overrides that keep each scenario's bodies inside a tiny domain (also used by the node tests).
+COARSE = {
+    "prism_cylinder": {"compile": False, "cells_per_d": 4, "length": 10.0, "width": 6.0, "upstream": 2.0},
+    "tandem_cylinders": {"compile": False, "cells_per_d": 4, "length": 10.0, "width": 6.0, "upstream": 3.0},
+    "obstacle": {"fluid": "viscous", "compile": False, "cells_per_chord": 5, "domain_length": 8.0,
+                 "domain_width": 4.0, "upstream": 4.0, "b": 3.0, "U_inf": 2.0, "dt": 0.025},
+}
+
+
+def build(name, **changes):
+    sc = scenarios.get(name)
+    return sc.build(sc.validate({**COARSE[name], **changes}), 0)
+
+
+def run(model, steps):
+    for _ in range(steps):
+        model.step(0.0)
+    return model
+
+
+@pytest.fixture(scope="module")
+def prism():
+    """prism_cylinder run for 3 s (3 D/U) on the coarse grid, shared by the tests that only read it."""
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield run(build("prism_cylinder"), 30)
+    finally:
+        torch.set_num_threads(n)
+
+
+def test_prism_cylinder_builds_steps_and_reports_like_every_model(prism):
+    m = prism
+    assert isinstance(m, ViscousModel) and not m.uses_torque
+    assert m.time == pytest.approx(3.0)
+    k = m.kinematics()
+    assert (k.x, k.heading, k.u) == (5.0, 0.0, 0.0)  # the cylinder, 5 D behind the prism, moves only across
+    assert all(math.isfinite(c) for c in (k.y, k.v))
+    outlines = m.outlines()
+    assert len(outlines) == 2 and all(o.shape[1] == 2 and len(o) >= 4 for o in outlines)
+    assert np.allclose(np.hypot(outlines[1][:, 0] - k.x, outlines[1][:, 1] - k.y), 0.5)
+    pos, circ = m.vortices()
+    assert pos.shape == (len(circ), 2) and len(circ) > 0 and np.all(np.isfinite(circ))
+    truth = m.truth()
+    assert len(truth.names) == len(truth.values) and {"U_star", "m_star", "zeta", "Re", "cd", "cl"} <= set(truth.names)
+    values = dict(zip(truth.names, truth.values))
+    assert values["U_star"] == 9.0 and values["f_n"] == pytest.approx(1.0 / 9.0)
+    assert values["cd"] > 0.0  # the stream drags the cylinder downstream
+
+
+def test_prism_cylinder_lateral_line_has_80_finite_points_on_the_cylinder(prism):
+    s = prism.lateral_line()
+    assert s.pressure.shape == (80,) and s.positions.shape == (80, 2)
+    assert np.all(np.isfinite(s.pressure)) and s.ambient == P_ATM
+    assert np.allclose(np.hypot(*s.positions.T), 0.5)  # body frame, on the surface
+    gauge = s.pressure - P_ATM
+    q = 0.5 * 1.0 * 1.0**2
+    assert np.all(np.abs(gauge) < 3 * q) and np.ptp(gauge) > 0.05 * q  # Cp of order one, not uniform
+    assert np.array_equal(prism.lateral_line_positions(), s.positions)
+
+
+def test_spring_cylinder_moves_across_the_stream(prism):
+    j = prism.joints()
+    assert j.names == ("cylinder_y",)
+    assert j.positions[0] == prism.kinematics().y != 0.0
+    assert abs(j.positions[0]) < 0.5  # a start-up, far from the seed's Ymax/D = 0.59
+
+
+def test_tandem_cylinders_heave_in_anti_phase():
+    m = run(build("tandem_cylinders", A=0.5), 20)
+    j = m.joints()
+    assert j.names == ("upstream_y", "downstream_y")
+    expected = 0.5 * math.sin(1.04 * m.time)
+    assert j.positions == pytest.approx((expected, -expected))
+    assert j.velocities == pytest.approx((0.5 * 1.04 * math.cos(1.04 * m.time),) * 2 * np.array([1, -1]))
+    k = m.kinematics()
+    assert (k.x, k.y) == pytest.approx((2.5, -expected))  # the sensing body is the downstream cylinder
+    s = m.lateral_line()
+    assert s.pressure.shape == (80,) and np.all(np.isfinite(s.pressure))
+
+
+def test_obstacle_viscous_builds_and_the_foil_pitches_on_its_pin():
+    m = build("obstacle")
+    assert isinstance(m, ViscousModel)
+    th0 = m.kinematics().heading
+    assert th0 == pytest.approx(math.pi)  # leading edge upstream
+    run(m, 20)
+    k = m.kinematics()
+    assert abs(k.heading - math.pi) > 1e-4 and abs(k.omega) > 0.0  # the offset plate's flow turns it
+    # the pin at the leading edge stays at the origin: the centroid circles it at the LE distance
+    foil = naca4("0018", 1.0, 160)
+    le = foil.vertices[np.argmax(foil.vertices[:, 0])]
+    c, s = math.cos(k.heading), math.sin(k.heading)
+    assert (k.x + c * le[0] - s * le[1], k.y + s * le[0] + c * le[1]) == pytest.approx((0.0, 0.0), abs=1e-9)
+    ll = m.lateral_line()
+    assert ll.pressure.shape == (10,) and np.all(np.isfinite(ll.pressure))
+    assert m.joints().names == ("foil_pin",)
+    truth = m.truth()
+    assert truth.label_values == ("viscous",) and dict(zip(truth.names, truth.values))["Re"] == 1000.0
+
+
+def test_obstacle_stays_on_the_panel_method_by_default():
+    sc = scenarios.get("obstacle")
+    m = sc.build(sc.validate({"b": 4.0, "d": 0.3, "n_panels": 32, "plate_panels": 4}), 0)
+    assert isinstance(m, PanelModel)
+    assert m.truth().names == ("b", "d", "U_inf", "k", "c")
+
+
+@pytest.mark.parametrize("name, values, words", [
+    ("prism_cylinder", {"U_star": 20.0}, "U_star = 20.0 is outside [1.0, 15.0]"),
+    ("prism_cylinder", {"dtype": "float16"}, "dtype must be one of"),
+    ("prism_cylinder", {"compile": "yes"}, "compile must be true or false"),
+    ("prism_cylinder", {"cells_per_d": 2}, "cells_per_d = 2 is outside"),
+    ("tandem_cylinders", {"A": 1.5}, "A = 1.5 is outside [0.1, 1.0]"),
+    ("obstacle", {"fluid": "lattice_boltzmann"}, "fluid must be one of ['panel', 'viscous']"),
+])
+def test_out_of_range_parameters_are_refused_with_a_reason(name, values, words):
+    with pytest.raises(ValueError) as err:
+        scenarios.get(name).validate(values)
+    assert words in str(err.value)
+
+
+def test_a_body_outside_the_domain_is_refused_at_build_with_a_reason():
+    with pytest.raises(ValueError, match="'plate'.*outside the domain"):
+        build("obstacle", b=6.0)  # the inlet is only 4 m upstream
+    with pytest.raises(ValueError, match="'cylinder'.*outside the domain"):
+        build("prism_cylinder", gap=9.0)  # the outlet is 8 D behind the prism
+
+
+def test_a_blow_up_stops_with_a_diagnosis():
+    m = run(build("prism_cylinder"), 2)
+    m.flow.u[10, 10] = float("nan")
+    with pytest.raises(SimulationDiverged, match=r"prism_cylinder: .*(non-finite|did not converge).*t = 0.2 s.*grid 40 x 24 cells") as err:
+        m.step(0.0)
+    assert "cylinder last at pose" in str(err.value)
+
+
+def test_sensor_layouts():
+    arc = sensor_positions(Circle(0.5), 8)
+    assert np.allclose(np.hypot(*arc.T), 0.5)
+    assert np.allclose(np.diff(np.unwrap(np.arctan2(arc[:, 1], arc[:, 0]))), 2 * np.pi / 8)
+    foil = naca4("0018", 1.0, 160)
+    flat = sensor_positions(foil, 10, "horizontal")
+    assert flat.shape == (10, 2) and np.all(flat[:5, 1] > 0) and np.all(flat[5:, 1] < 0)
+    assert np.allclose(np.diff(flat[:5, 0]), np.diff(flat[:5, 0])[0]) and np.allclose(flat[:5, 0], flat[5:, 0])
+    assert np.allclose(foil.sdf(torch.tensor(flat[:, 0]), torch.tensor(flat[:, 1])), 0.0, atol=1e-3)
+    with pytest.raises(ValueError, match="layout"):
+        sensor_positions(foil, 10, "spiral")
+
+
+def test_stream_grid_rounds_up_to_a_size_the_multigrid_coarsens():
+    g = stream_grid(30.0, 15.0, 0.05, 10.0, torch.float32)
+    assert (g.nx, g.ny) == (608, 304) and g.origin[0] == -10.0 and g.origin[1] == pytest.approx(-0.5 * g.height)
+    seed = stream_grid(60.0, 30.0, 0.05, 20.0, torch.float32)  # the seed's domain is one change away
+    assert seed.width >= 60.0 and seed.height >= 30.0
+    check_coarsenable(seed.nx, seed.ny)
+
+
+def test_polygon_inertia_of_a_square_about_its_centre_and_corner():
+    sq = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
+    assert polygon_inertia(sq, 2.0) == pytest.approx(2.0 / 6.0)
+    assert polygon_inertia(sq, 2.0, about=(0.5, 0.5)) == pytest.approx(2.0 / 6.0 + 2.0 * 0.5)
