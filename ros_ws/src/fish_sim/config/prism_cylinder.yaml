@@ -15,7 +15,7 @@
       D: 1.0                 # [m]
       speed: 1.0             # U [m/s]
       density: 1.0           # [kg/m^3]
-      # Domain and resolution: 30 D x 15 D, inlet 10 D upstream of the prism, 20 cells per D (608 x 304
+      # Domain and resolution: 30 D x 15 D, inlet 10 D upstream of the prism, 20 cells per D (600 x 304
       # cells after rounding for the multigrid). The seed's domain: length 60, width 30, upstream 20.
       cells_per_d: 20
       length: 30.0           # [D]
