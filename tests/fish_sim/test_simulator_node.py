@@ -4,8 +4,10 @@ import math
 
 import numpy as np
 import pytest
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, ReliabilityPolicy
+from test_viscous_scenarios import COARSE
 
 from fish_msgs.msg import BodyKinematics, TorqueCommand
 from fish_msgs.srv import ResetSimulation, StepSimulation
@@ -88,8 +90,9 @@ def test_torque_turns_the_body_and_nan_torque_is_refused(ros):
     assert received[-1].header.frame_id == "odom" and received[-1].child_frame_id == "base_link"
 
 
-def _lockstep_run(ros, scenario, periods, torques):
-    sim = _simulator(ros, time_mode="lockstep", scenario=scenario, seed=3)
+def _lockstep_run(ros, scenario, periods, torques, **values):
+    params = {f"{scenario}.{k}": v for k, v in values.items()}
+    sim = _simulator(ros, time_mode="lockstep", scenario=scenario, seed=3, **params)
     probe, got = _collect(ros, qos=DEEP_RELIABLE)  # lockstep publishes reliably: nothing may be lost
     # Wait for discovery only: the samples published at t = 0 went out before the probe existed.
     assert ros.spin_until(lambda: all(p.get_subscription_count() > 0 for p in sim.pubs.values()))
@@ -104,11 +107,21 @@ def _lockstep_run(ros, scenario, periods, torques):
     return sim, got
 
 
-@pytest.mark.parametrize("name", scenarios.names())
-def test_each_scenario_publishes_every_topic_at_its_rate_for_5_s(ros, name):
-    sim, got = _lockstep_run(ros, name, 50, [0.5, -0.5])
+#: The viscous scenarios run on the coarse grids of the library tests, for 3 s (1 s for the viscous obstacle,
+#: whose stream is faster): eager kernels cost some 20-70 ms a solver step even there.
+VISCOUS_CASES = [
+    pytest.param("prism_cylinder", COARSE["prism_cylinder"], 30, id="prism_cylinder"),
+    pytest.param("tandem_cylinders", COARSE["tandem_cylinders"], 30, id="tandem_cylinders"),
+    pytest.param("obstacle", COARSE["obstacle"], 10, id="obstacle-viscous"),
+]
+CASES = [pytest.param(n, {}, 50, id=n) for n in scenarios.names() if n not in COARSE or n == "obstacle"]
+
+
+@pytest.mark.parametrize("name, values, periods", CASES + VISCOUS_CASES)
+def test_each_scenario_publishes_every_topic_at_its_rate(ros, name, values, periods):
+    sim, got = _lockstep_run(ros, name, periods, [0.5, -0.5], **values)
     duration = sim.sim.time
-    assert duration == pytest.approx(5.0)
+    assert duration == pytest.approx(0.1 * periods)
     for topic, rate in sim.sim.rates.items():
         expected = rate * duration
         count = len(got[topic])
@@ -251,3 +264,44 @@ def test_tf_carries_the_body_and_its_links_and_tf_static_the_sensor_mounts(ros, 
         assert sorted(mounts) == sorted(f"lateral_line_{i}" for i in range(len(sensors)))
         assert mounts["lateral_line_3"].transform.translation.x == pytest.approx(sensors[3][0])
         assert all(t.header.frame_id == "base_link" for t in mounts.values())
+
+
+def _diagnostics(ros):
+    probe = ros.node("diagnostics_probe")
+    got = []
+    probe.create_subscription(DiagnosticArray, "/diagnostics", lambda m: got.extend(m.status), 10)
+    return got
+
+
+def test_a_viscous_scenario_slower_than_real_time_says_so_in_diagnostics_and_keeps_running(ros):
+    params = {f"prism_cylinder.{k}": v for k, v in COARSE["prism_cylinder"].items()}
+    sim = _simulator(ros, scenario="prism_cylinder", real_time_factor=100.0, **params)
+    status = _diagnostics(ros)
+    probe, got = _collect(ros, {"kinematics": BodyKinematics})
+
+    def slow():
+        return any("slower than real time" in s.message for s in status)
+
+    assert ros.spin_until(slow, timeout=20.0), [s.message for s in status]
+    s = next(s for s in status if "slower than real time" in s.message)
+    assert s.level == DiagnosticStatus.WARN
+    values = {kv.key: kv.value for kv in s.values}
+    assert values["scenario"] == "prism_cylinder" and values["real_time_factor"] == "100"
+    assert 0.0 < float(values["achieved_real_time_factor"]) < 90.0
+    n = len(got["kinematics"])
+    assert ros.spin_until(lambda: len(got["kinematics"]) > n + 3, timeout=10.0)  # still stepping
+    assert sim.stopped is None and not sim.paused
+
+
+def test_a_diverged_viscous_run_stops_with_its_diagnosis_in_diagnostics(ros):
+    params = {f"prism_cylinder.{k}": v for k, v in COARSE["prism_cylinder"].items()}
+    sim = _simulator(ros, time_mode="lockstep", scenario="prism_cylinder", **params)
+    status = _diagnostics(ros)
+    sim._on_torque(_torque(0.0))
+    sim.sim.model.flow.u[10, 10] = float("nan")  # a blow-up, as a bad parameter set would give
+    sim._on_torque(_torque(0.0))
+    assert sim.paused and "prism_cylinder" in sim.stopped and "grid 40 x 24" in sim.stopped
+    assert ros.spin_until(lambda: any(s.level == DiagnosticStatus.ERROR for s in status), timeout=5.0)
+    s = next(s for s in status if s.level == DiagnosticStatus.ERROR)
+    assert s.message.startswith("simulation stopped: prism_cylinder:")
+    assert not sim._advance_lockstep(0.0, 1)  # stopped: nothing more is stepped

@@ -59,6 +59,9 @@ TOPIC_TYPES = {
 TOPICS = tuple(TOPIC_TYPES)
 DEFAULT_RATES = {"pose": 10.0, "trail": 2.0, "ground_truth": 1.0, "clock": 100.0}
 TIME_MODES = ("realtime", "lockstep")
+#: Wall time [s] one realtime tick may spend stepping before it yields to the executor (a model slower than
+#: the wall clock, such as the viscous scenarios on a CPU, would otherwise hold services and diagnostics).
+TICK_BUDGET_S = 0.2
 #: tf2's QoS for /tf_static: latched, so a listener that starts later still gets the fixed frames.
 LATCHED_TF = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
@@ -251,10 +254,13 @@ class SimulatorNode(Node):
     def _on_tick(self) -> None:
         if self.paused:
             return
-        target = self._sim0 + (time.monotonic() - self._wall0) * self._rtf
+        start = time.monotonic()
+        target = self._sim0 + (start - self._wall0) * self._rtf
         try:
             for due in self.sim.steps_until(target):
                 self._publish(due)
+                if time.monotonic() - start > TICK_BUDGET_S:  # a slow model: let services and diagnostics in
+                    break
         except SimulationDiverged as err:
             self._stop_diverged(err)
             return
