@@ -145,7 +145,8 @@ def test_a_body_outside_the_domain_is_refused_at_build_with_a_reason():
 def test_a_blow_up_stops_with_a_diagnosis():
     m = run(build("prism_cylinder"), 2)
     m.flow.u[10, 10] = float("nan")
-    with pytest.raises(SimulationDiverged, match=r"prism_cylinder: .*(non-finite|did not converge).*t = 0.2 s.*grid 40 x 24 cells") as err:
+    why = r"prism_cylinder: .*(non-finite|did not converge).*t = 0.2 s.*grid 40 x 24 cells"
+    with pytest.raises(SimulationDiverged, match=why) as err:
         m.step(0.0)
     assert "cylinder last at pose" in str(err.value)
 

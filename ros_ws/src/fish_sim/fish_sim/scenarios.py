@@ -189,7 +189,8 @@ def _build_obstacle_viscous(v, seed):
     added = rho * math.pi * (0.5 * chord) ** 4 * (1.0 / 8.0 + 1.0)  # a plate pitching about its leading edge
     pin = TorsionalSpring(inertia, v["k"], v["c"], pivot=(0.0, 0.0), pivot_body=tuple(le), theta_rest=math.pi,
                           added_inertia=added)
-    bodies = [Body(foil, pin, "foil"), Body(Rectangle(v["plate_width"], v["plate_height"]), Fixed((-v["b"], v["d"], 0.0)), "plate")]
+    plate = Body(Rectangle(v["plate_width"], v["plate_height"]), Fixed((-v["b"], v["d"], 0.0)), "plate")
+    bodies = [Body(foil, pin, "foil"), plate]
     nu = U * chord / v["Re"]
     fluid = FluidParams(nu=nu, density=rho, **_viscous_numerics(v, U))
     flow = ViscousFlow(grid, stream_boundaries(U), fluid, bodies)
@@ -197,8 +198,8 @@ def _build_obstacle_viscous(v, seed):
     ll = ViscousLateralLine(flow, 0, positions, (grid.origin[0] + 3 * dx, 0.0), v["pressure_noise"], seed)
     names = ("b", "d", "U_inf", "k", "c", "Re", "nu", "inertia")
     truth = Truth(names, (v["b"], v["d"], U, v["k"], v["c"], v["Re"], nu, inertia), ("fluid",), ("viscous",))
-    return ViscousModel(flow, v["dt"], 0, ll, truth, reference=(U, chord), joints=(Joint("foil_pin", 0, "pitch", math.pi),),
-                        name="obstacle (viscous)")
+    joints = (Joint("foil_pin", 0, "pitch", math.pi),)
+    return ViscousModel(flow, v["dt"], 0, ll, truth, reference=(U, chord), joints=joints, name="obstacle (viscous)")
 
 
 register(
@@ -233,12 +234,14 @@ register(
                 "and estimators were made)",
                 choices=("implicit", "lagged"),
             ),
-            ParamSpec("fluid", "panel", "fluid: the vortex panel method, or the viscous solver (the parameters "
-                      "below; the panel ones above are then unused)", choices=("panel", "viscous")),
+            ParamSpec("fluid", "panel", "fluid: the vortex panel method, or the viscous solver (then n_panels, "
+                      "plate_panels, blob_radius, max_vortices, viscosity, merge_distance and coupling are unused, "
+                      "and the viscous: parameters apply)", choices=("panel", "viscous")),
             ParamSpec("Re", 1000.0, "viscous: Reynolds number U_inf chord / nu (the seed's 10 000)", 1.0, 1e5),
             ParamSpec("cells_per_chord", 16, "viscous: grid cells per chord", 4, 200),
             ParamSpec("domain_length", 16.0, "viscous: domain length [m] (the seed's 30)", 4.0, 400.0),
-            ParamSpec("domain_width", 8.0, "viscous: domain width between the slip walls [m] (the seed's 16)", 2.0, 200.0),
+            ParamSpec("domain_width", 8.0, "viscous: domain width between the slip walls [m] (the seed's 16)",
+                      2.0, 200.0),
             ParamSpec("upstream", 10.0, "viscous: inlet upstream of the leading edge [m] (the seed's 14)", 1.0, 200.0),
             ParamSpec("sensor_layout", "arc", "viscous: sensors evenly spaced in arc length (as the panel "
                       "variant's), or in x on both sides (§5.2's wording)", choices=("arc", "horizontal")),
@@ -463,11 +466,13 @@ def _build_prism_cylinder(v, seed):
     from fish_sim.viscous_model import Joint, wake_kick
 
     D, U = v["D"], v["speed"]
-    spring = TransverseSpring.reduced(v["m_star"], v["zeta"], v["U_star"], D, U, v["density"], pose=(v["gap"] * D, 0.0, 0.0))
+    spring = TransverseSpring.reduced(v["m_star"], v["zeta"], v["U_star"], D, U, v["density"],
+                                      pose=(v["gap"] * D, 0.0, 0.0))
     bodies = [Body(Rectangle(D, D), Fixed((0.0, 0.0, 0.0)), "prism"), Body(Circle(0.5 * D), spring, "cylinder")]
     names = ("U_star", "m_star", "zeta", "Re", "gap", "D", "speed", "density")
     fn = U / (v["U_star"] * D)
-    truth = Truth(names + ("f_n", "m", "k", "c"), tuple(float(v[n]) for n in names) + (fn, spring.m, spring.k, spring.c))
+    values = tuple(float(v[n]) for n in names) + (fn, spring.m, spring.k, spring.c)
+    truth = Truth(names + ("f_n", "m", "k", "c"), values)
     kick = wake_kick(1.5 * D, 0.3 * D, U, D)
     return _cylinder_flow(v, seed, bodies, kick, truth, (Joint("cylinder_y", 1, "y"),), "prism_cylinder")
 
