@@ -461,6 +461,7 @@ def _cylinder_flow(v, seed, bodies, kick, truth, joints, name):
 
 
 def _build_prism_cylinder(v, seed):
+    """§6.2.1, Fig. 6.1: the prism at the origin, the cylinder on the spring of eq. 6.3 (m*, zeta, U*) at gap D."""
     from fish_sim.models import Truth
     from fish_sim.physics.viscous import Body, Circle, Fixed, Rectangle, TransverseSpring
     from fish_sim.viscous_model import Joint, wake_kick
@@ -502,6 +503,7 @@ register(
 
 
 def _build_tandem_cylinders(v, seed):
+    """§6.2.1, Fig. 6.2: y = +A sin(omega t) at the origin, -A sin(omega t) at gap D (omega in U/D)."""
     from fish_sim.models import Truth
     from fish_sim.physics.viscous import Body, Circle, heave
     from fish_sim.viscous_model import Joint
