@@ -1,0 +1,128 @@
+"""The prism_cylinder scenario against the seed's Table 6.1 (mesh M2) and its response curve (Fig. 6.4b), issue 23.
+
+A circular cylinder (m* = 10, ζ = 0.2) free across the stream 5 D behind a square prism at Re = 100:
+one run per reduced velocity U* (default 1 ... 15), each ``--duration`` D/U long, summarised over its last
+``--window`` D/U (fish_sim.wake_induced_vibration).  Runs go through the sweep runner (cached per run
+under ``--cache``, resumable, a progress bar, ``--processes`` or ``--ray``).  At U* = 9 the keys
+``ymax_d``, ``cl_rms``, ``cd_avg`` and ``fy`` are checked against Table 6.1; ``ymax_d_by_u_star`` holds the
+curve, drawn in out/figures/prism_cylinder/response.png.  The last line is one JSON object.
+
+Run: .venv/bin/python bench/prism_cylinder_validation.py [--u-star 9] [--duration 200] [--cells-per-d 20]
+"""
+
+import os
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+
+import argparse  # noqa: E402
+import hashlib  # noqa: E402
+import json  # noqa: E402
+import sys  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+for pkg in ("fish_sim", "fish_sensing"):
+    sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
+FIG = ROOT / "out" / "figures" / "prism_cylinder"
+
+# Table 6.1, mesh M2 (U* = 9): reference and allowed relative error
+TABLE_6_1 = {"ymax_d": (0.5936, 0.10), "cl_rms": (0.6752, 0.15), "cd_avg": (0.7122, 0.10), "fy": (0.1152, 0.05)}
+
+
+def worker(values: dict, duration: float) -> dict:
+    """One run (module level, so that the sweep's worker processes can import it)."""
+    import torch
+
+    torch.set_num_threads(1)
+    from fish_sim.wake_induced_vibration import simulate
+
+    return simulate(values, duration)
+
+
+def jobs(args):
+    from fish_sensing.data.sweep import Job
+
+    out = []
+    for u in args.u_star:
+        values = {"U_star": float(u), "cells_per_d": args.cells_per_d, "length": args.length, "width": args.width,
+                  "upstream": args.upstream, "compile": not args.eager, "n_surface": 8}
+        key = json.dumps({**values, "duration": args.duration}, sort_keys=True)
+        digest = hashlib.sha256(key.encode()).hexdigest()[:10]
+        out.append(Job(f"prism_cylinder_U{u:g}_{digest}.npz", (values, args.duration), {"values": values}))
+    return out
+
+
+def figure(curve: dict, table: dict | None):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    FIG.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(5.5, 3.6))
+    us = sorted(curve)
+    ax.plot(us, [curve[u] for u in us], "o-", label="this solver")
+    if table is not None:
+        ax.plot([9.0], [TABLE_6_1["ymax_d"][0]], "k*", ms=11, label="seed, Table 6.1 (M2)")
+    ax.set_xlabel("U* = U / (f_n D)")
+    ax.set_ylabel("Y_max / D")
+    ax.set_title("cylinder 5 D behind a square prism, m* = 10, ζ = 0.2, Re 100\n(compare the seed's Fig. 6.4(b))",
+                 fontsize=9)
+    ax.legend()
+    p = FIG / "response.png"
+    fig.savefig(p, dpi=130, bbox_inches="tight")
+    plt.close(fig)
+    return p
+
+
+def main():
+    from fish_sensing.data.executors import add_executor_arguments, executor_from_arguments
+    from fish_sensing.data.sweep import run_sweep
+    from fish_sim.wake_induced_vibration import summarize
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--u-star", type=float, nargs="+", default=[float(u) for u in range(1, 16)])
+    ap.add_argument("--duration", type=float, default=200.0, help="simulated time per run [D/U]")
+    ap.add_argument("--window", type=float, default=60.0, help="settled end of each run that is summarised [D/U]")
+    ap.add_argument("--cells-per-d", type=int, default=20)
+    ap.add_argument("--length", type=float, default=30.0, help="domain length [D] (the seed's 60)")
+    ap.add_argument("--width", type=float, default=15.0, help="domain width [D] (the seed's 30)")
+    ap.add_argument("--upstream", type=float, default=10.0, help="inlet upstream of the prism [D] (the seed's 20)")
+    ap.add_argument("--cache", type=Path, default=ROOT / "out" / "prism_cylinder")
+    ap.add_argument("--eager", action="store_true", help="no torch.compile")
+    add_executor_arguments(ap)
+    args = ap.parse_args()
+    if not 0 < args.window < args.duration:
+        ap.error(f"--window must be in (0, --duration = {args.duration:g}), got {args.window:g}")
+    if any(not 1.0 <= u <= 15.0 for u in args.u_star):
+        ap.error("--u-star values must lie in [1, 15] (the scenario's range)")
+    js = jobs(args)
+    res = run_sweep(js, worker, args.cache, executor=executor_from_arguments(args, start_method="spawn"),
+                    desc="prism_cylinder runs")
+    curve, per_run = {}, {}
+    for u, job in zip(args.u_star, js):
+        if job.name not in res.paths:
+            continue
+        d = np.load(res.paths[job.name])
+        r = summarize(d["t"], d["y"], d["cd"], d["cl"], args.window)
+        curve[u] = r.ymax_d
+        per_run[f"{u:g}"] = {k: round(v, 5) for k, v in r.__dict__.items()}
+        print(f"U* = {u:g}: {per_run[f'{u:g}']}", flush=True)
+    out = {"cells_per_d": args.cells_per_d, "domain_d": [args.length, args.width], "upstream_d": args.upstream,
+           "duration": args.duration, "window": args.window,
+           "ymax_d_by_u_star": {f"{u:g}": round(curve[u], 5) for u in sorted(curve)}, "runs": per_run,
+           "failed": {k: v.get("error") for k, v in res.failed.items()}}
+    table = per_run.get("9")
+    if table is not None:
+        out.update({k: table[k] for k in TABLE_6_1})
+        out["bounds"] = {k: bool(abs(table[k] - ref) <= tol * ref) for k, (ref, tol) in TABLE_6_1.items()}
+    if curve:
+        print(f"figure: {figure(curve, table)}")
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()

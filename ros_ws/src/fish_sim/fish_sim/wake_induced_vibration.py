@@ -1,0 +1,75 @@
+"""The wake-induced vibration of the ``prism_cylinder`` scenario's free cylinder (§6.2.4, Table 6.1, Fig. 6.4).
+
+``simulate`` runs the scenario for a while and records the cylinder's cross-stream position and force
+coefficients at every sampling step; ``summarize`` reduces the settled end of such a record to the
+quantities of the seed's Table 6.1: the amplitude Y_max / D, the rms lift coefficient, the mean drag
+coefficient and the oscillation frequency f_y D / U.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Response:
+    """Table 6.1's quantities of one run: Y_max / D, C_l,rms, C_d,avg, f_y D / U, and f_Cl D / U."""
+
+    ymax_d: float
+    cl_rms: float
+    cd_avg: float
+    fy: float
+    f_cl: float
+
+
+def simulate(values: dict, duration: float, seed: int = 0) -> dict[str, np.ndarray]:
+    """Run ``prism_cylinder`` with ``values`` (its parameters) for ``duration`` [s]: arrays ``t`` [s],
+    ``y`` [m] (the cylinder's centre relative to its rest position), ``cd``, ``cl`` (on the cylinder,
+    by U and D) at every sampling step ``values['dt']``."""
+    import fish_sim.scenarios  # noqa: F401  (registers the scenarios)
+    from fish_sim.scenario import get
+
+    scenario = get("prism_cylinder")
+    v = scenario.validate(values)
+    model = scenario.build(v, seed)
+    flow = model.flow
+    body = flow.bodies[-1]
+    y_rest = body.kin.pose[1]
+    q = 0.5 * flow.fluid.density * v["speed"] ** 2 * v["D"]
+    rows = []
+    while model.time < duration - 1e-9:
+        model.step(0.0)
+        ld = body.load
+        rows.append((model.time, body.kin.pose[1] - y_rest, ld.fx / q, ld.fy / q))
+    a = np.asarray(rows, dtype=np.float64).reshape(-1, 4)
+    return {"t": a[:, 0], "y": a[:, 1], "cd": a[:, 2], "cl": a[:, 3]}
+
+
+def dominant_frequency(t: np.ndarray, s: np.ndarray) -> float:
+    """Frequency [1/s] of the largest peak of the spectrum of s(t) - mean (uniform samples), refined by a
+    parabola through the peak's neighbours; NaN if the record holds no oscillation."""
+    s = np.asarray(s, dtype=float) - np.mean(s)
+    if len(s) < 8 or not np.any(s):
+        return float("nan")
+    dt = float(np.mean(np.diff(t)))
+    spec = np.abs(np.fft.rfft(s * np.hanning(len(s))))
+    k = int(np.argmax(spec[1:])) + 1
+    if 1 <= k < len(spec) - 1:
+        a, b, c = np.log(spec[k - 1:k + 2] + 1e-300)
+        k = k + 0.5 * (a - c) / (a - 2 * b + c)
+    return float(k / (len(s) * dt))
+
+
+def summarize(t: np.ndarray, y: np.ndarray, cd: np.ndarray, cl: np.ndarray, window: float, diameter: float = 1.0,
+              speed: float = 1.0) -> Response:
+    """Table 6.1's quantities over the last ``window`` [s] of a record: Y_max half the peak-to-peak excursion of
+    y (the amplitude about the mean position, which the prism's wake may shift), C_l,rms = sqrt(mean Cl²), C_d,avg = mean Cd, and the dominant frequencies of y and Cl by D / U."""
+    t = np.asarray(t)
+    if window <= 0 or window > t[-1] - t[0]:
+        raise ValueError(f"window must be in (0, {t[-1] - t[0]:.4g}] s (the record's length), got {window!r}")
+    k = t >= t[-1] - window
+    scale = diameter / speed
+    return Response(float(0.5 * (np.max(y[k]) - np.min(y[k])) / diameter), float(np.sqrt(np.mean(cl[k] ** 2))), float(np.mean(cd[k])),
+                    dominant_frequency(t[k], y[k]) * scale, dominant_frequency(t[k], cl[k]) * scale)

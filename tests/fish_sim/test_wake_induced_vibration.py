@@ -1,0 +1,33 @@
+"""Table 6.1's summary of a record (fish_sim.wake_induced_vibration) on signals with known answers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fish_sim.wake_induced_vibration import dominant_frequency, summarize
+
+
+def test_summary_of_a_settled_sinusoidal_response():
+    t = np.arange(0.0, 200.0, 0.1)
+    f = 0.1152
+    y = 0.3 + 0.59 * np.sin(2 * math.pi * f * t) * np.minimum(1.0, t / 50.0)  # grows, then settles
+    cl = 0.9 * np.sin(2 * math.pi * f * t + 1.0)
+    cd = 0.71 + 0.05 * np.sin(4 * math.pi * f * t)
+    r = summarize(t, y, cd, cl, window=60.0, diameter=2.0, speed=1.0)
+    assert r.ymax_d == pytest.approx(0.59 / 2.0, rel=2e-3)  # the offset 0.3 is not an excursion
+    assert r.cl_rms == pytest.approx(0.9 / math.sqrt(2), rel=2e-2)
+    assert r.cd_avg == pytest.approx(0.71, abs=2e-3)
+    assert r.fy == pytest.approx(f * 2.0, rel=1e-2) and r.f_cl == pytest.approx(f * 2.0, rel=1e-2)
+
+
+def test_dominant_frequency_between_spectral_lines_and_of_no_oscillation():
+    t = np.arange(0.0, 77.0, 0.05)
+    assert dominant_frequency(t, np.cos(2 * math.pi * 0.173 * t)) == pytest.approx(0.173, rel=5e-3)
+    assert math.isnan(dominant_frequency(t, np.full_like(t, 2.0)))
+
+
+def test_a_window_longer_than_the_record_is_refused():
+    t = np.linspace(0.0, 10.0, 101)
+    with pytest.raises(ValueError, match="window"):
+        summarize(t, t, t, t, window=20.0)
