@@ -5,7 +5,8 @@ Taylor-Green decay on 32², 64², 128² (observed order), the divergence after a
 2D-1 and 2D-2, the cylinder at Re 40 and Re 100 between slip walls ``--width`` diameters apart (the
 blockage is printed), the added mass of a circle oscillating in fluid at rest against Stokes-Wang, and a
 free cylinder at m* = 1 on a spring at Re 100 for 200 convective times; and 2D-1 once more at 1.6 times
-the resolution (``st1_fine_*``, how the error falls with the grid).  Cases run in ``--processes``
+the resolution (``st1_fine_*``) and the added mass likewise (``added_mass_fine_*``): how the errors fall
+with the grid.  Cases run in ``--processes``
 worker processes, one torch thread each, through ``torch.compile`` unless ``--eager``.  Figures go to
 out/figures/viscous/.  The last line is one JSON object with the issue's keys and ``bounds``.
 
@@ -31,7 +32,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "ros_ws" / "src" / "fish_sim"))
 FIG = ROOT / "out" / "figures" / "viscous"
 
-CASES = ("tgv", "st1", "st2", "cyl40", "cyl100", "added_mass", "viv", "st1_fine")
+CASES = ("tgv", "st1", "st2", "cyl40", "cyl100", "added_mass", "viv", "st1_fine", "added_mass_fine")
 
 BOUNDS = {  # key: (reference, allowed relative error) or a bound
     "tgv_order": (">=", 1.8),
@@ -127,6 +128,10 @@ def run_case(name, n, width, quick, compiled):
     elif name == "added_mass":
         cm, ref = V.added_mass(n, beta=250.0, kc=0.3, periods=4.0 if not quick else 2.5, box_d=12.0, compile=compiled)
         out["added_mass_ca"], out["added_mass_ref"], out["added_mass_beta"] = cm, ref, 250.0
+    elif name == "added_mass_fine":  # convergence: the added mass again at 1.6 times the resolution (not a bound)
+        cm, ref = V.added_mass(1.6 * n, beta=250.0, kc=0.3, periods=4.0 if not quick else 2.5, box_d=12.0,
+                               compile=compiled)
+        out["added_mass_fine_cells_per_d"], out["added_mass_fine_ca"] = 1.6 * n, cm
     elif name == "viv":
         try:
             flow, body, ser = V.free_cylinder(n, 1.0, 5.0, 0.0, 100.0, 200.0 * s, width_d=12.0, compile=compiled)
