@@ -36,7 +36,9 @@ for pkg in ("fish_sim", "fish_sensing"):
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from fish_sensing import flow_dataset, flow_map, flow_reconstruction  # noqa: E402
+from fish_sensing.flow import dataset as flow_dataset  # noqa: E402
+from fish_sensing.flow import map as flow_map  # noqa: E402
+from fish_sensing.flow import reconstruction as flow_reconstruction  # noqa: E402
 
 BOUND = {"free": 2.0, "forced": 1.5}
 

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from fish_sensing import flow_dataset
+from fish_sensing.flow import dataset as flow_dataset
 
 
 def test_ellipse_added_moment_of_inertia_about_its_centre():

@@ -8,7 +8,10 @@ reconstructs better than a map that knows nothing of the surface.
 import numpy as np
 import pytest
 
-from fish_sensing import flow_dataset, flow_map, flow_modes, flow_reconstruction
+from fish_sensing.flow import dataset as flow_dataset
+from fish_sensing.flow import map as flow_map
+from fish_sensing.flow import modes as flow_modes
+from fish_sensing.flow import reconstruction as flow_reconstruction
 
 TINY = flow_map.TrainConfig(max_epochs=150, hidden=(32, 32, 32), lr=1e-3, batch=8)
 

@@ -7,7 +7,7 @@ mode), so the right answer is known exactly.
 import numpy as np
 import pytest
 
-from fish_sensing import flow_modes
+from fish_sensing.flow import modes as flow_modes
 
 
 def synthetic(n=30, m=120, w=0.4, w3=0.8, decay=None, seed=0):

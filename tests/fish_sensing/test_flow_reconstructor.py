@@ -3,7 +3,8 @@
 import numpy as np
 import pytest
 
-from fish_sensing import flow_dataset, flow_map
+from fish_sensing.flow import dataset as flow_dataset
+from fish_sensing.flow import map as flow_map
 
 pytest.importorskip("rclpy")
 

@@ -2,7 +2,7 @@
 
 Subscribes ``lateral_line`` (fish_msgs/LateralLine, sensor-data QoS) and keeps the last m + d samples
 (the shipped map's window and delay embedding). Every 1/``rate`` seconds of message time it
-reconstructs the field at the newest sample (eq. 6.42 with q = m, fish_sensing.flow_reconstruction)
+reconstructs the field at the newest sample (eq. 6.42 with q = m, fish_sensing.flow.reconstruction)
 and publishes one sensor_msgs/Image per field, ``flow/pressure_image`` and ``flow/u_image`` (and
 ``flow/v_image``): ``rgb8`` through a blue-white-red map over +-``pressure_range`` Pa or
 +-``velocity_range`` m/s about the far field (0: the frame's own range), or ``32FC1`` with the values
@@ -27,8 +27,8 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import Image
 
 from fish_msgs.msg import LateralLine
-from fish_sensing.flow_map import FlowMap, model_path, shipped_folder
-from fish_sensing.flow_reconstruction import Reconstructor
+from fish_sensing.flow.map import FlowMap, model_path, shipped_folder
+from fish_sensing.flow.reconstruction import Reconstructor
 from fish_sim.nodes.common import ThrottledWarnings, spin_node
 
 ENCODINGS = ("rgb8", "32FC1")

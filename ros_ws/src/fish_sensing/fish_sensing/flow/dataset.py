@@ -14,13 +14,13 @@ Two cases, the analogues of §6.2.1 on the project's panel-method flows:
 
 Each run records, every sampling interval, the lateral-line pressures (absolute Pa, 10 sensors) and the
 field (pressure relative to the far field [Pa], velocity [m/s]) at the points of a fixed world grid;
-points inside a body give NaN (they are dropped later, ``flow_modes.field_mask``). Runs are simulated in
+points inside a body give NaN (they are dropped later, ``flow.modes.field_mask``). Runs are simulated in
 parallel (2 processes by default), cached as one .npz per run under ``out/`` (named by a hash of all that
 determines it) and seeded.
 
 The field data are not shipped (tens of MB per case); they stay regenerable through the sweep runner.
 
-    python -m fish_sensing.flow_dataset [--case free|forced|both] [--small] [--processes 2 | --ray [ADDRESS]]
+    python -m fish_sensing.flow.dataset [--case free|forced|both] [--small] [--processes 2 | --ray [ADDRESS]]
 """
 
 from __future__ import annotations
@@ -413,7 +413,7 @@ def generate(
     """All runs of a case, simulated where not cached (sweep runner), in the order of ``cfg.params``.
 
     executor: default a local pool of ``processes`` spawned workers (spawn: callers such as
-    flow_map have loaded torch, whose thread pools must not be forked). A diverged run is
+    flow.map have loaded torch, whose thread pools must not be forked). A diverged run is
     recorded with its diagnosis, left out, and tried again only with ``retry_failed``.
     """
     jobs = [Job(run_path(cfg, p).name, (cfg, p), {"param": p}) for p in cfg.params]
@@ -422,7 +422,7 @@ def generate(
         retry_failed=retry_failed, progress=progress, desc=f"flow runs ({type(cfg).__name__})", compress=True,
     )  # fmt: skip
     if result.failed:
-        print(f"flow_dataset: runs failed (diverged) and are left out: {list(result.failed)}", flush=True)
+        print(f"flow.dataset: runs failed (diverged) and are left out: {list(result.failed)}", flush=True)
     return [load_run(result.paths[j.name]) for j in jobs if j.name in result.paths]
 
 

@@ -41,7 +41,7 @@ free (U* = 15, extrapolation) the field modes hardly change with U* in these flo
 variance of Y is between runs), the test run's own mean Y scores no better than the training mean,
 and neither does the map (nor one tested on U* = 8, interpolation).
 
-    python -m fish_sensing.flow_map [--case free|forced|both] [--small] [--out fish_sensing/models]
+    python -m fish_sensing.flow.map [--case free|forced|both] [--small] [--out fish_sensing/models]
 """
 
 from __future__ import annotations
@@ -59,7 +59,8 @@ import numpy as np
 import torch
 from torch import nn
 
-from fish_sensing import flow_dataset, flow_modes
+from fish_sensing.flow import dataset as flow_dataset
+from fish_sensing.flow import modes as flow_modes
 
 HIDDEN = (500, 1000, 1500)
 MAX_MODEL_BYTES = 5_000_000
@@ -599,7 +600,7 @@ def model_path(folder: Path, case: str) -> Path:
 
 
 def main(argv=None):
-    from fish_sensing import flow_reconstruction
+    from fish_sensing.flow import reconstruction as flow_reconstruction
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", choices=(*flow_dataset.CASES, "both"), default="both")
@@ -625,7 +626,7 @@ def main(argv=None):
             "file": model_path(out, case).name,
             "bytes": size,
             "seed": TrainConfig.seed,
-            "command": "python -m fish_sensing.flow_map " + " ".join(argv if argv is not None else sys.argv[1:]),
+            "command": "python -m fish_sensing.flow.map " + " ".join(argv if argv is not None else sys.argv[1:]),
             "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "dataset": asdict(cfg),
             "training": {k: v for k, v in info.items() if k != "history"},

@@ -63,7 +63,7 @@ class HarmonicRule:
     """Eqs. 6.23-6.25: mean mode, first harmonic (phase > zero_tol), second (ratio x first < phase < ratio_max x first).
 
     The chapter's ratio is 1.1 with no upper limit; for the panel-method wake the search range is
-    recomputed (``flow_map.default_spec``): its field spectrum has a cluster of modes just above the
+    recomputed (``flow.map.default_spec``): its field spectrum has a cluster of modes just above the
     shedding frequency and its 10-sensor surface spurious modes near pi, so the second harmonic is
     searched between 1.5 and 2.5 times the first.
     """

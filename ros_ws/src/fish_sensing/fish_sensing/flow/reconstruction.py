@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fish_sensing import flow_modes
+from fish_sensing.flow import modes as flow_modes
 
 
 @dataclass(frozen=True)
@@ -48,7 +48,7 @@ class Reconstructor:
     """The shipped map in use: surface samples in, field modes and fields out (what the node calls)."""
 
     def __init__(self, fmap):
-        from fish_sensing.flow_map import rule_from_meta
+        from fish_sensing.flow.map import rule_from_meta
 
         self.map = fmap
         m = fmap.meta
@@ -141,7 +141,7 @@ def reconstruct_window(data, rec: Reconstructor, i: int, b: int, nq: int):
 
 def evaluate(data, fmap, stride: int = 5) -> Scores:
     """Scores of a map on the test run of a case (every ``stride``-th test window)."""
-    from fish_sensing.flow_map import split_starts
+    from fish_sensing.flow.map import split_starts
 
     rec = Reconstructor(fmap)
     nq = horizon_snapshots(data)
@@ -171,7 +171,7 @@ def figures(data, fmap, folder: Path, label: str | None = None) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from fish_sensing.flow_map import split_starts
+    from fish_sensing.flow.map import split_starts
 
     rec = Reconstructor(fmap)
     nq = horizon_snapshots(data)
