@@ -3,7 +3,7 @@
 /**:
   ros__parameters:
     model_path: ""          # empty: the shipped map of `case` (fish_sensing/models/flow_<case>.pt)
-    case: "free"            # free (obstacle scenario, 40 Hz) | forced (tandem heaving foils, 1 Hz)
+    case: "free"            # free (prism_cylinder, 80 points, 10 Hz) | forced (tandem_cylinders, 80 points, 10 Hz)
     rate: 2.0               # reconstructions per second of message time [Hz]
     encoding: "rgb8"        # rgb8 (blue-white-red) | 32FC1 (the values)
     pressure_range: 0.0     # rgb8 colour range +- [Pa] about p_inf; 0: each frame's own range

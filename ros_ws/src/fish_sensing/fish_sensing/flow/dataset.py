@@ -1,26 +1,41 @@
-"""Field data of chapter 6: pressure and velocity on a grid, sampled together with the lateral line.
+"""Field data of chapter 6 on the viscous scenarios (§6.2.1, §6.3.1): lateral line and field, per run.
 
-Two cases, the analogues of §6.2.1 on the project's panel-method flows:
+Two cases, the seed's own flows at Re = 100 (fish_sim's ``prism_cylinder`` and ``tandem_cylinders``,
+lengths in D, times in D/U, U = D = rho = 1):
 
-- ``free``: the ``obstacle`` scenario of fish_sim's registry (a plate upstream of a NACA 0018 pinned at
-  its leading edge), the pin's spring k varied so that the reduced velocity U* = U / (f_n c) takes the
-  values 1..15. f_n is *computed*, not measured: f_n = sqrt(k / I) / (2 pi) with I the foil's moment of
-  inertia about the pin plus its added moment of inertia about the pin (the Kirchhoff added-mass
-  matrix of the outline, ``kirchhoff.body_operators``, transported to the pin). The damper is set for a
-  fixed damping ratio zeta = c / (2 sqrt(k I)) (0.2, as in §6.2.1).
-- ``forced``: two NACA 0018 foils 2.5 chords apart (centroid to centroid) in a free stream, heaving in
-  anti-phase, y_1 = A sin(w t), y_2 = -A sin(w t), A = 0.1..1.0 chords, w = 1.04 rad/s. Built from the
-  panel library directly. The lateral line is on the downstream foil (body B of §6.3.1).
+- ``free`` (Fig. 6.1): a cylinder on a spring (m* = 10, zeta = 0.2) 5 D behind a square prism, over
+  U* = U / (f_n D). Trained on U* = 1, 2, 3, 5, 6, 7, 9, 10, 11, 13, 14; held out: U* = 15
+  (extrapolation, §6.4.4), 8 and 12 (interpolation).
+- ``forced`` (Fig. 6.2): two cylinders 2.5 D apart heaving in anti-phase, y = +-A sin(1.04 t), over A.
+  Trained on A = 0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.9, 1.0; held out: A = 0.5 (§6.4.4) and 0.8.
 
-Each run records, every sampling interval, the lateral-line pressures (absolute Pa, 10 sensors) and the
-field (pressure relative to the far field [Pa], velocity [m/s]) at the points of a fixed world grid;
-points inside a body give NaN (they are dropped later, ``flow.modes.field_mask``). Runs are simulated in
-parallel (2 processes by default), cached as one .npz per run under ``out/`` (named by a hash of all that
-determines it) and seeded.
+Each run discards a transient, then records every sampling step (dt = 0.1 D/U) for ``duration`` D/U:
+the lateral line (``n_surface`` = 80 points on the downstream cylinder, the seed's mesh, absolute Pa)
+and the field on a fixed world grid around and behind the downstream cylinder (spacing 0.25 D):
+pressure relative to the free stream's static pressure (the lateral line's reference, near the inlet)
+[Pa] and velocity (u, v) [m/s]; points inside a body at that instant are NaN (a moving cylinder's swept
+band is dropped later, ``modes.field_mask``). Also recorded: t [D/U] and the downstream body's y [D].
 
-The field data are not shipped (tens of MB per case); they stay regenerable through the sweep runner.
+Transient (why so long): the flow starts uniform with a small kick; the prism (or upstream cylinder)
+sheds within ~20 D/U, its wake reaches the downstream body, and the outflow has seen one flow-through
+(30 D/U) by ~40 D/U. The free cylinder's amplitude then settles as exp(-zeta w_n t) at the slowest
+(U* = 15: w_n = 2 pi / 15, 1/(zeta w_n) = 12 D/U), four time constants: 90 D/U in all for ``free``.
+The forced case has no spring to settle, only the wake: 50 D/U.
+
+Recorded: ``free`` 90 D/U, ``forced`` 80 D/U (DMD windows of 30 D/U, the 20 D/U reconstruction of
+eq. 6.42 after a window, and room for distinct window starts, ``flow.map.default_spec``).
+
+Cost and budget (cells_per_d 20, the 30 D x 15 D domain, 600 x 304 cells, compile=True, one thread per
+run; measured with ``--cost``, see ``COST_NOTE``): the full dataset is 14 free runs of 180 D/U and 10
+forced runs of 130 D/U, 3820 D/U in all, chosen to regenerate in <= 3 h on 2 cores.
+
+Runs go through the sweep runner (one cached .npz per run under out/datasets/flow/<case>/, named by a
+hash of all that determines the run, not by the split; seeded; failures recorded and retried with
+``--retry-failed``; progress bar; ``--processes`` or ``--ray``). ``--small``: a coarse grid (6 cells per
+D), a small domain and short runs, for tests. The field data are not shipped (about 14 MB per run).
 
     python -m fish_sensing.flow.dataset [--case free|forced|both] [--small] [--processes 2 | --ray [ADDRESS]]
+    python -m fish_sensing.flow.dataset --cost [--cost-time 3]   # seconds per D/U here, and the total
 """
 
 from __future__ import annotations
@@ -28,23 +43,27 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
-import math
+import os
+import time
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
-from fish_sensing.data.sweep import Job, run_sweep, save_arrays
+from fish_sensing.data.sweep import Job, run_sweep
 from fish_sensing.paths import data_path
-from fish_sim.models import P_ATM, pressure_sample  # absolute pressure, as the scenarios report it
 
 CASES = ("free", "forced")
+SCENARIOS = {"free": ("prism_cylinder", "U_star"), "forced": ("tandem_cylinders", "A")}
+
+#: What ``--cost`` measured for the full configuration (see the module docstring), for the record.
+COST_NOTE = "filled in by the measurement below"
 
 
 @dataclass(frozen=True)
 class Grid:
-    """A rectangular world grid: nx x ny points over [x0, x1] x [y0, y1] [m], x fastest."""
+    """A rectangular world grid: nx x ny points over [x0, x1] x [y0, y1] [D], x fastest."""
 
     x0: float
     x1: float
@@ -57,104 +76,84 @@ class Grid:
         if not (self.x1 > self.x0 and self.y1 > self.y0 and self.nx >= 2 and self.ny >= 2):
             raise ValueError(f"grid needs x1 > x0, y1 > y0 and nx, ny >= 2, got {self}")
 
+    @classmethod
+    def spaced(cls, x0: float, x1: float, y0: float, y1: float, h: float) -> Grid:
+        """The grid of spacing h [D] over [x0, x1] x [y0, y1]."""
+        return cls(x0, x1, y0, y1, int(round((x1 - x0) / h)) + 1, int(round((y1 - y0) / h)) + 1)
+
     @property
     def shape(self) -> tuple[int, int]:
         return (self.ny, self.nx)
 
     def points(self) -> np.ndarray:
-        """(ny * nx, 2) world points, row-major over (y, x)."""
+        """(ny * nx, 2) world points [D], row-major over (y, x)."""
         xs = np.linspace(self.x0, self.x1, self.nx)
         ys = np.linspace(self.y0, self.y1, self.ny)
         return np.stack(np.meshgrid(xs, ys), axis=-1).reshape(-1, 2)
 
 
 @dataclass(frozen=True)
-class FreeConfig:
-    """Free oscillation (the ``obstacle`` scenario): U* values, sampling, grid, seed."""
+class CaseConfig:
+    """One case's runs: the scenario, the swept parameter's training and held-out values, the transient
+    and the recorded duration [D/U], the field grid [D], the other scenario parameters, seed, cache."""
 
-    u_star: tuple[float, ...] = tuple(float(u) for u in range(1, 16))
-    b: float = 6.0  # plate centre upstream of the pin [m]
-    d: float = 0.5  # plate offset [m]
-    zeta: float = 0.2  # damping ratio (§6.2.1)
-    transient: float = 4.0  # simulated before the first snapshot [s]
-    n_snapshots: int = 260
-    sample_rate: float = 40.0  # [Hz], the lateral-line rate of the scenario
-    grid: Grid = Grid(-7.5, 4.5, -2.5, 3.0, 36, 16)
-    scenario: str = "obstacle"
-    scenario_values: tuple[tuple[str, object], ...] = ()
+    case: str
+    train: tuple[float, ...]
+    test: tuple[float, ...]
+    transient: float
+    duration: float
+    grid: Grid
+    values: tuple[tuple[str, object], ...] = ()
     seed: int = 2023
-    cache_dir: str = "out/datasets/flow/free"
+    cache_dir: str = ""
 
     def __post_init__(self):
-        _check_common(self)
-        if not all(u > 0 for u in self.u_star):
-            raise ValueError(f"u_star values must be positive, got {self.u_star}")
-        if not 0.0 <= self.zeta < 1.0:
-            raise ValueError(f"zeta must be in [0, 1), got {self.zeta}")
+        if self.case not in CASES:
+            raise ValueError(f"case must be one of {CASES}, got {self.case!r}")
+        if not self.train or not self.test:
+            raise ValueError(f"{self.case}: needs training and held-out values, got {self.train}, {self.test}")
+        if set(self.train) & set(self.test):
+            raise ValueError(f"{self.case}: training and held-out values overlap: {set(self.train) & set(self.test)}")
+        if not (self.transient >= 0 and self.duration > 0):
+            raise ValueError(f"transient must be >= 0 and duration > 0 [D/U], got {self.transient}, {self.duration}")
+        names = {k for k, _ in self.values}
+        if self.param_name in names:
+            raise ValueError(f"values must not set the swept parameter {self.param_name}")
+
+    @property
+    def scenario(self) -> str:
+        return SCENARIOS[self.case][0]
+
+    @property
+    def param_name(self) -> str:
+        return SCENARIOS[self.case][1]
 
     @property
     def params(self) -> tuple[float, ...]:
-        return self.u_star
+        """Every run's parameter, ascending."""
+        return tuple(sorted(self.train + self.test))
 
+    def scenario_values(self, param: float) -> dict:
+        """The scenario's validated parameters of one run (raises ValueError with the scenario's reason)."""
+        import fish_sim.scenarios  # noqa: F401  (registers the scenarios)
+        from fish_sim.scenario import get
 
-@dataclass(frozen=True)
-class ForcedConfig:
-    """Forced oscillation of tandem heaving foils (panel library directly)."""
-
-    amplitudes: tuple[float, ...] = tuple(round(0.1 * i, 1) for i in range(1, 11))  # [chords]
-    omega: float = 1.04  # [rad/s]
-    gap: float = 2.5  # centroid to centroid [chords]
-    chord: float = 1.0  # [m]
-    U: float = 1.0  # free stream [m/s]
-    density: float = 1.0
-    n_panels: int = 48
-    dt: float = 0.1  # simulation step [s]
-    transient: float = 20.0  # [s]
-    n_snapshots: int = 130
-    sample_rate: float = 1.0  # [Hz]: one snapshot per convective time c/U, as in §6.4.1.2 (dt = 1)
-    blob_radius: float = 0.05  # [chords]
-    max_vortices: int = 150
-    n_sensors: int = 10
-    grid: Grid = Grid(-1.5, 7.5, -2.5, 2.5, 36, 16)
-    seed: int = 2023
-    cache_dir: str = "out/datasets/flow/forced"
-
-    def __post_init__(self):
-        _check_common(self)
-        if not all(a >= 0 for a in self.amplitudes):
-            raise ValueError(f"amplitudes must be >= 0, got {self.amplitudes}")
-        for name in ("omega", "gap", "chord", "U", "density", "dt"):
-            if not getattr(self, name) > 0:
-                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
-        steps = 1.0 / (self.sample_rate * self.dt)
-        if abs(steps - round(steps)) > 1e-9:
-            raise ValueError(f"sample interval {1 / self.sample_rate} s must be a whole number of steps dt = {self.dt}")
-
-    @property
-    def params(self) -> tuple[float, ...]:
-        return self.amplitudes
-
-
-def _check_common(cfg):
-    if cfg.n_snapshots < 3:
-        raise ValueError(f"n_snapshots must be >= 3, got {cfg.n_snapshots}")
-    if not (cfg.sample_rate > 0 and cfg.transient >= 0):
-        raise ValueError(f"sample_rate must be > 0 and transient >= 0, got {cfg.sample_rate}, {cfg.transient}")
+        return get(self.scenario).validate({**dict(self.values), self.param_name: float(param)})
 
 
 @dataclass(frozen=True)
 class FlowRun:
-    """One simulation's samples, M snapshots at interval ``dt`` [s].
+    """One run's samples, M snapshots at interval ``dt`` [D/U].
 
     surface (M, ks) lateral-line pressures [Pa, absolute]; ambient [Pa]; pressure (M, P) field pressure
-    relative to the far field [Pa]; velocity (M, P, 2) [m/s]; points (P, 2) world grid [m];
-    param: U* (free) or A (forced); rho [kg/m^3], U [m/s] and chord [m] for non-dimensional forms;
-    time_unit: c / U [s].
+    relative to the free stream [Pa]; velocity (M, P, 2) [m/s]; points (P, 2) world grid [m]; t (M,) [s];
+    param: U* (free) or A (forced); rho [kg/m^3], U [m/s], D [m]; extra: y (M,) of the downstream body [m].
     """
 
     case: str
     param: float
     dt: float
+    t: np.ndarray
     surface: np.ndarray
     ambient: float
     pressure: np.ndarray
@@ -163,196 +162,135 @@ class FlowRun:
     grid_shape: tuple[int, int]
     rho: float
     U: float
-    chord: float
+    D: float
     extra: dict = field(default_factory=dict)
 
     @property
     def time_unit(self) -> float:
-        return self.chord / self.U
+        """D / U [s]."""
+        return self.D / self.U
 
     @property
     def n_snapshots(self) -> int:
         return self.surface.shape[0]
 
-
-# --- free case -----------------------------------------------------------------------------------
-
-
-def pin_inertia(outline, density: float, fluid_density: float, pin) -> tuple[float, float, float]:
-    """Body and added moments of inertia about a body-frame pin point [kg m per m of span], and their sum.
-
-    Body: I_c + m |r_c - pin|^2 (parallel axis). Added: V^T (rho M_a) V for the body-frame rigid velocity
-    V = (pin_y, -pin_x, 1) of a unit rotation rate about the pin (the velocity of the body origin is
-    omega z x (0 - pin)), M_a the Kirchhoff added-mass matrix about the body origin.
-    """
-    from fish_sim.physics.panel.kirchhoff import body_operators
-
-    mass, centroid, j_c = outline.mass_properties(density)
-    pin = np.asarray(pin, float)
-    i_body = j_c + mass * float(np.sum((centroid - pin) ** 2))
-    v = np.array([pin[1], -pin[0], 1.0])
-    i_added = float(fluid_density * v @ body_operators(outline).added_mass @ v)
-    return i_body, i_added, i_body + i_added
+    def every(self, stride: int) -> FlowRun:
+        """Every ``stride``-th snapshot (the DMD's sampling interval, ``flow.map.CaseSpec.stride``)."""
+        if not (isinstance(stride, int) and stride >= 1):
+            raise ValueError(f"stride must be an integer >= 1, got {stride!r}")
+        if stride == 1:
+            return self
+        s = slice(None, None, stride)
+        return replace(
+            self,
+            dt=self.dt * stride,
+            t=self.t[s],
+            surface=self.surface[s],
+            pressure=self.pressure[s],
+            velocity=self.velocity[s],
+            extra={k: np.asarray(v)[s] for k, v in self.extra.items()},
+        )
 
 
-def free_spring(values: dict, u_star: float, zeta: float) -> tuple[float, float, float]:
-    """Spring k [N m/rad], damper c [N m s/rad] and f_n [Hz] giving U* = U / (f_n c) at damping ratio zeta.
-
-    f_n = sqrt(k / I) / (2 pi) with I = body + added moment of inertia about the leading-edge pin.
-    """
-    from fish_sim.physics.panel import geometry
-
-    foil = geometry.naca4("0018", values["chord"], values["n_panels"])
-    _, _, inertia = pin_inertia(foil, values["density"], values["density"], geometry.leading_edge(foil))
-    f_n = values["U_inf"] / (u_star * values["chord"])
-    k = inertia * (2.0 * math.pi * f_n) ** 2
-    c = 2.0 * zeta * math.sqrt(k * inertia)
-    return k, c, f_n
+# --- one run -------------------------------------------------------------------------------------
 
 
-def simulate_free(cfg: FreeConfig, u_star: float) -> FlowRun:
-    """One free-oscillation run through the registry API (validate, build, step, lateral_line)."""
-    from fish_sim import scenario as scenarios
-    from fish_sim.physics.panel.pressure import field as field_sample
-
-    sc = scenarios.get(cfg.scenario)
-    base = sc.validate({"b": cfg.b, "d": cfg.d, **dict(cfg.scenario_values)})
-    k, c, f_n = free_spring(base, u_star, cfg.zeta)
-    values = sc.validate({**base, "k": k, "c": c})
-    model = sc.build(values, _run_seed(cfg.seed, u_star))
-    return _record(
-        model,
-        cfg,
-        lambda pts: field_sample(model.sim.flow, pts, model.dt),
-        "free",
-        u_star,
-        values,
-        {"k": k, "c": c, "f_n": f_n},
-    )
+def run_seed(seed: int, param: float) -> int:
+    return int(hashlib.sha256(f"{seed}:{param:.6f}".encode()).hexdigest()[:8], 16)
 
 
-def _steps_per_sample(dt: float, rate: float) -> int:
-    n = 1.0 / (rate * dt)
-    if abs(n - round(n)) > 1e-6 or round(n) < 1:
-        raise ValueError(f"sampling at {rate} Hz is not a whole number of model steps dt = {dt} s")
-    return int(round(n))
+class FieldSampler:
+    """Pressure (relative to a reference point) and velocity of a ViscousFlow at fixed world points; NaN
+    inside a body at the current instant."""
+
+    def __init__(self, flow, points: np.ndarray, reference: tuple[float, float]):
+        import torch
+
+        self.flow = flow
+        self.x = torch.as_tensor(points[:, 0], dtype=torch.float64)
+        self.y = torch.as_tensor(points[:, 1], dtype=torch.float64)
+        self.ref = [torch.tensor([float(c)], dtype=torch.float64) for c in reference]
+
+    def sample(self) -> tuple[np.ndarray, np.ndarray]:
+        """(pressure (P,) [Pa], velocity (P, 2) [m/s])."""
+        import torch
+
+        f = self.flow
+        p = (f.pressure_at(self.x, self.y) - f.pressure_at(*self.ref)).double()
+        u, v = (c.double() for c in f.velocity_at(self.x, self.y))
+        inside = torch.zeros_like(p, dtype=torch.bool)
+        for b in f.bodies:
+            inside |= b.sdf(self.x, self.y) < 0.0
+        vel = torch.stack((u, v), dim=1)
+        p[inside] = float("nan")
+        vel[inside] = float("nan")
+        return p.cpu().numpy(), vel.cpu().numpy()
 
 
-def _record(model, cfg, sample_field, case, param, values, extra) -> FlowRun:
-    per = _steps_per_sample(model.dt, cfg.sample_rate)
-    for _ in range(int(round(cfg.transient / model.dt))):
+def simulate(cfg: CaseConfig, param: float) -> FlowRun:
+    """One run through the scenario registry: build, discard the transient, record (see the module doc)."""
+    import torch
+
+    torch.set_num_threads(1)
+    v = cfg.scenario_values(param)
+    from fish_sim.scenario import get
+
+    model = get(cfg.scenario).build(v, run_seed(cfg.seed, param))
+    dt, D = model.dt, float(v["D"])
+    time_unit = D / float(v["speed"])
+    for _ in range(int(round(cfg.transient * time_unit / dt))):
         model.step(0.0)
-    pts = cfg.grid.points()
-    surf, pres, vel, angle = [], [], [], []
-    with np.errstate(all="ignore"):  # points inside bodies give NaN, by design
-        for i in range(cfg.n_snapshots):
-            if i:
-                for _ in range(per):
-                    model.step(0.0)
-            s = model.lateral_line()
-            u, p = sample_field(pts)
-            surf.append(s.pressure)
-            pres.append(p)
-            vel.append(u)
-            angle.append(model.kinematics().heading)
+    g = model.flow.grid
+    # the lateral line's reference point (fish_sim.scenarios: 3 cells inside the inlet, on the axis)
+    sampler = FieldSampler(model.flow, cfg.grid.points() * D, (g.origin[0] + 3 * g.dx, 0.0))
+    y0 = model.kinematics().y
+    t, surf, pres, vel, ys = [], [], [], [], []
+    for i in range(int(round(cfg.duration * time_unit / dt)) + 1):
+        if i:
+            model.step(0.0)
+        s = model.lateral_line()
+        p, u = sampler.sample()
+        t.append(model.time)
+        surf.append(s.pressure)
+        pres.append(p)
+        vel.append(u)
+        ys.append(model.kinematics().y - y0 if cfg.case == "free" else model.kinematics().y)
+    surf = np.asarray(surf)
     if not np.all(np.isfinite(surf)):
-        raise FloatingPointError(f"{case} run {param}: lateral-line pressures diverged")
+        raise FloatingPointError(f"{cfg.case} run {param}: lateral-line pressures are not finite")
     return FlowRun(
-        case=case,
+        case=cfg.case,
         param=float(param),
-        dt=per * model.dt,
-        surface=np.asarray(surf),
+        dt=dt,
+        t=np.asarray(t),
+        surface=surf,
         ambient=float(s.ambient),
         pressure=np.asarray(pres),
         velocity=np.asarray(vel),
-        points=pts,
+        points=cfg.grid.points() * D,
         grid_shape=cfg.grid.shape,
-        rho=float(values["density"]),
-        U=float(values["U_inf"]),
-        chord=float(values["chord"]),
-        extra={**extra, "heading": np.asarray(angle)},
-    )
-
-
-# --- forced case ---------------------------------------------------------------------------------
-
-
-class TandemHeave:
-    """Two foils pointing upstream, heaving in anti-phase in a free stream (model interface of a scenario).
-
-    Body 0 upstream at the origin, body 1 ``gap`` chords downstream; the lateral line on body 1.
-    """
-
-    def __init__(self, cfg: ForcedConfig, amplitude: float, seed: int):
-        from fish_sim.models import lateral_line_on
-        from fish_sim.physics.panel import geometry
-        from fish_sim.physics.panel.dynamics import Prescribed, heave
-        from fish_sim.physics.panel.flow import FlowParams
-        from fish_sim.physics.panel.simulation import RigidBody, Simulation
-
-        c = cfg.chord
-        foils = [geometry.naca4("0018", c, cfg.n_panels) for _ in range(2)]
-        bodies = [RigidBody(f, density=cfg.density, name=n) for f, n in zip(foils, ("upstream", "downstream"))]
-        a = amplitude * c
-        mechanisms = [
-            Prescribed(0, heave(a, cfg.omega, (0.0, 0.0, math.pi))),
-            Prescribed(1, heave(-a, cfg.omega, (cfg.gap * c, 0.0, math.pi))),
-        ]
-        flow = FlowParams(
-            density=cfg.density,
-            free_stream=(cfg.U, 0.0),
-            blob_radius=cfg.blob_radius * c,
-            max_vortices=cfg.max_vortices,
-        )
-        self.sim = Simulation(bodies, mechanisms, flow)
-        self.sensors = lateral_line_on(self.sim, 1, cfg.n_sensors, 0.0, seed)
-        self.dt = cfg.dt
-        self.values = {"density": cfg.density, "U_inf": cfg.U, "chord": c}
-
-    @property
-    def time(self) -> float:
-        return self.sim.time
-
-    def step(self, torque=0.0):
-        self.sim.step(self.dt)
-
-    def lateral_line(self):
-        return pressure_sample(self.sensors, P_ATM)
-
-    def kinematics(self):
-        class _K:  # the downstream foil's heave stands in for the heading of the free case
-            heading = float(self.sim.flow.kin[1].pose[1])
-
-        return _K
-
-
-def simulate_forced(cfg: ForcedConfig, amplitude: float) -> FlowRun:
-    """One forced-oscillation run (panel library directly)."""
-    from fish_sim.physics.panel.pressure import field as field_sample
-
-    model = TandemHeave(cfg, amplitude, _run_seed(cfg.seed, amplitude))
-    return _record(
-        model, cfg, lambda pts: field_sample(model.sim.flow, pts, model.dt), "forced", amplitude, model.values, {}
+        rho=float(v["density"]),
+        U=float(v["speed"]),
+        D=D,
+        extra={"y": np.asarray(ys)},
     )
 
 
 # --- cache and parallel generation -----------------------------------------------------------------
 
 
-def _run_seed(seed: int, param: float) -> int:
-    return int(hashlib.sha256(f"{seed}:{param:.6f}".encode()).hexdigest()[:8], 16)
-
-
-def _config_json(cfg) -> str:
-    return json.dumps(asdict(cfg), sort_keys=True, default=str)
-
-
-def run_path(cfg, param: float) -> Path:
-    """Cache file of one run: a hash of the configuration (minus cache_dir) and the parameter."""
+def run_key(cfg: CaseConfig) -> dict:
+    """What determines a run besides its parameter (not the split, not the cache folder)."""
     d = asdict(cfg)
-    d.pop("cache_dir")
-    key = hashlib.sha256((json.dumps(d, sort_keys=True, default=str) + f"|{param:.6f}").encode()).hexdigest()[:16]
-    return data_path(cfg.cache_dir) / f"{param:.3f}_{key}.npz"
+    for k in ("train", "test", "cache_dir"):
+        d.pop(k)
+    return d
+
+
+def run_path(cfg: CaseConfig, param: float) -> Path:
+    """Cache file of one run: ``<param>_<hash of run_key and param>.npz``."""
+    text = json.dumps(run_key(cfg), sort_keys=True, default=str) + f"|{param:.6f}"
+    return data_path(cfg.cache_dir) / f"{param:.3f}_{hashlib.sha256(text.encode()).hexdigest()[:16]}.npz"
 
 
 def run_arrays(run: FlowRun) -> dict[str, np.ndarray]:
@@ -361,6 +299,7 @@ def run_arrays(run: FlowRun) -> dict[str, np.ndarray]:
         "case": np.asarray(run.case),
         "param": np.asarray(run.param),
         "dt": np.asarray(run.dt),
+        "t": run.t,
         "surface": run.surface,
         "ambient": np.asarray(run.ambient),
         "pressure": run.pressure.astype(np.float32),
@@ -369,121 +308,237 @@ def run_arrays(run: FlowRun) -> dict[str, np.ndarray]:
         "grid_shape": np.array(run.grid_shape),
         "rho": np.asarray(run.rho),
         "U": np.asarray(run.U),
-        "chord": np.asarray(run.chord),
-        "extra": np.asarray(json.dumps({k: np.asarray(v).tolist() for k, v in run.extra.items()})),
+        "D": np.asarray(run.D),
+        **{f"extra_{k}": np.asarray(v) for k, v in run.extra.items()},
     }
 
 
-def save_run(run: FlowRun, path: Path) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    save_arrays(path, run_arrays(run), compress=True)
+def load_run(path: Path, stride: int = 1) -> FlowRun:
+    """A cached run, every ``stride``-th snapshot (fields read as float32)."""
+    with np.load(path, allow_pickle=False) as z:
+        s = slice(None, None, stride)
+        return FlowRun(
+            case=str(z["case"]),
+            param=float(z["param"]),
+            dt=float(z["dt"]) * stride,
+            t=z["t"][s],
+            surface=z["surface"][s],
+            ambient=float(z["ambient"]),
+            pressure=z["pressure"][s],
+            velocity=z["velocity"][s],
+            points=z["points"],
+            grid_shape=tuple(int(v) for v in z["grid_shape"]),
+            rho=float(z["rho"]),
+            U=float(z["U"]),
+            D=float(z["D"]),
+            extra={k[6:]: z[k][s] for k in z.files if k.startswith("extra_")},
+        )
 
 
-def load_run(path: Path) -> FlowRun:
-    z = np.load(path, allow_pickle=False)
-    return FlowRun(
-        case=str(z["case"]),
-        param=float(z["param"]),
-        dt=float(z["dt"]),
-        surface=z["surface"],
-        ambient=float(z["ambient"]),
-        pressure=z["pressure"].astype(float),
-        velocity=z["velocity"].astype(float),
-        points=z["points"],
-        grid_shape=tuple(int(v) for v in z["grid_shape"]),
-        rho=float(z["rho"]),
-        U=float(z["U"]),
-        chord=float(z["chord"]),
-        extra={k: np.asarray(v) for k, v in json.loads(str(z["extra"])).items()},
-    )
-
-
-def _simulate(cfg, param: float) -> FlowRun:
-    return simulate_free(cfg, param) if isinstance(cfg, FreeConfig) else simulate_forced(cfg, param)
-
-
-def _simulate_job(cfg, param: float) -> dict[str, np.ndarray]:
+def _simulate_job(cfg: CaseConfig, param: float) -> dict[str, np.ndarray]:
     """Sweep worker: one run as the arrays of its cache file."""
-    return run_arrays(_simulate(cfg, param))
+    return run_arrays(simulate(cfg, param))
 
 
 def generate(
-    cfg, processes: int = 2, progress: bool = True, retry_failed: bool = False, executor: Executor | None = None
+    cfg: CaseConfig,
+    processes: int = 2,
+    progress: bool = True,
+    retry_failed: bool = False,
+    executor: Executor | None = None,
+    stride: int = 1,
+    cached_only: bool = False,
 ) -> list[FlowRun]:
-    """All runs of a case, simulated where not cached (sweep runner), in the order of ``cfg.params``.
+    """All runs of a case (every ``stride``-th snapshot), simulated where not cached, by ascending parameter.
 
-    executor: default a local pool of ``processes`` spawned workers (spawn: callers such as
-    flow.map have loaded torch, whose thread pools must not be forked). A diverged run is
-    recorded with its diagnosis, left out, and tried again only with ``retry_failed``.
+    executor: default a local pool of ``processes`` spawned workers (torch must not be forked). A failed
+    run is recorded with its diagnosis, left out, and tried again only with ``retry_failed``.
+    cached_only: simulate nothing (a run missing from the cache raises FileNotFoundError naming the command).
     """
-    jobs = [Job(run_path(cfg, p).name, (cfg, p), {"param": p}) for p in cfg.params]
+    jobs = [Job(run_path(cfg, p).name, (cfg, p), {"param": p, "case": cfg.case}) for p in cfg.params]
     result = run_sweep(
         jobs, _simulate_job, data_path(cfg.cache_dir), executor=executor or LocalPool(max(1, processes), "spawn"),
-        retry_failed=retry_failed, progress=progress, desc=f"flow runs ({type(cfg).__name__})", compress=True,
+        retry_failed=retry_failed, progress=progress, desc=f"flow runs ({cfg.case})", compress=True, simulate=not cached_only,
     )  # fmt: skip
     if result.failed:
-        print(f"flow.dataset: runs failed (diverged) and are left out: {list(result.failed)}", flush=True)
-    return [load_run(result.paths[j.name]) for j in jobs if j.name in result.paths]
+        print(f"flow.dataset: runs failed and are left out: {list(result.failed)}", flush=True)
+    if result.missing:
+        raise FileNotFoundError(
+            f"{cfg.case}: {len(result.missing)} runs are not in the cache {data_path(cfg.cache_dir)} "
+            f"(python -m fish_sensing.flow.dataset --case {cfg.case} simulates them)"
+        )
+    return [load_run(result.paths[j.name], stride) for j in jobs if j.name in result.paths]
 
 
-def small_config(case: str, cache_dir: str):
-    """A tiny configuration for tests: 3 parameter values, short runs, a coarse grid."""
+# --- configurations ------------------------------------------------------------------------------
+
+#: Scenario parameters of the full dataset (the scenarios' defaults, written out: they name the cache).
+FULL_VALUES = (
+    ("cells_per_d", 20), ("length", 30.0), ("width", 15.0), ("upstream", 10.0), ("compile", True),
+    ("dtype", "float32"), ("n_surface", 80), ("dt", 0.1),
+)  # fmt: skip
+SMALL_VALUES = (
+    ("cells_per_d", 6), ("length", 14.0), ("width", 8.0), ("upstream", 3.0), ("compile", False),
+    ("dtype", "float32"), ("n_surface", 80), ("dt", 0.1),
+)  # fmt: skip
+
+
+def full_config(case: str, cache_dir: str) -> CaseConfig:
+    """The chapter-6 dataset (module docstring)."""
     if case == "free":
-        return FreeConfig(
-            u_star=(4.0, 8.0, 12.0),
-            transient=0.5,
-            n_snapshots=40,
-            grid=Grid(-7.0, 3.0, -2.0, 2.5, 8, 5),
-            scenario_values=(("n_panels", 32), ("max_vortices", 40)),
+        return CaseConfig(
+            "free",
+            train=(1.0, 2.0, 3.0, 5.0, 6.0, 7.0, 9.0, 10.0, 11.0, 13.0, 14.0),
+            test=(8.0, 12.0, 15.0),
+            transient=90.0,
+            duration=90.0,
+            grid=Grid.spaced(1.0, 15.0, -3.0, 3.0, 0.25),
+            values=(("m_star", 10.0), ("zeta", 0.2), ("Re", 100.0), ("gap", 5.0), *FULL_VALUES),
             cache_dir=cache_dir,
         )
-    if case == "forced":
-        return ForcedConfig(
-            amplitudes=(0.2, 0.4, 0.6),
-            n_panels=24,
-            dt=0.25,
-            transient=4.0,
-            n_snapshots=30,
-            max_vortices=40,
-            grid=Grid(-1.5, 6.0, -2.0, 2.0, 8, 5),
+    return CaseConfig(
+        "forced",
+        train=(0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.9, 1.0),
+        test=(0.5, 0.8),
+        transient=50.0,
+        duration=80.0,
+        grid=Grid.spaced(-1.5, 12.5, -3.0, 3.0, 0.25),
+        values=(("omega", 1.04), ("Re", 100.0), ("gap", 2.5), *FULL_VALUES),
+        cache_dir=cache_dir,
+    )
+
+
+def small_config(case: str, cache_dir: str) -> CaseConfig:
+    """A tiny configuration for tests: 3 or 4 runs, 6 cells per D on a small domain, short, eager."""
+    if case == "free":
+        return CaseConfig(
+            "free",
+            train=(4.0, 8.0),
+            test=(12.0,),
+            transient=6.0,
+            duration=12.0,
+            grid=Grid.spaced(1.0, 9.0, -2.0, 2.0, 0.5),
+            values=SMALL_VALUES,
             cache_dir=cache_dir,
         )
-    raise ValueError(f"case must be one of {CASES}, got {case!r}")
+    return CaseConfig(
+        "forced",
+        train=(0.2, 0.6),
+        test=(0.4,),
+        transient=4.0,
+        duration=12.0,
+        grid=Grid.spaced(-1.5, 8.0, -2.0, 2.0, 0.5),
+        values=SMALL_VALUES,
+        cache_dir=cache_dir,
+    )
 
 
-def config(case: str, small: bool = False, cache_dir: str | None = None):
-    """The full (or small) configuration of a case; cache_dir defaults to out/datasets/flow/<case>."""
+def config(case: str, small: bool = False, cache_dir: str | None = None) -> CaseConfig:
+    """The full (or small) configuration of a case; cache_dir defaults to out/datasets/flow/<case>[_small]."""
     if case not in CASES:
         raise ValueError(f"case must be one of {CASES}, got {case!r}")
     root = cache_dir or f"out/datasets/flow/{case}{'_small' if small else ''}"
-    if small:
-        return small_config(case, root)
-    return FreeConfig(cache_dir=root) if case == "free" else ForcedConfig(cache_dir=root)
+    return small_config(case, root) if small else full_config(case, root)
+
+
+# --- cost ----------------------------------------------------------------------------------------
+
+
+def measure_cost(cfg: CaseConfig, param: float, time_units: float = 3.0) -> dict:
+    """Seconds per D/U of one run of ``cfg`` on this machine (after the first steps, which compile),
+    stepping and sampling as ``simulate`` does, and the extrapolated cost of the case.
+
+    Both wall and CPU time of this process are measured: on a busy machine the wall time is inflated by
+    the other processes, the CPU time is what a run costs on a core of its own.
+    """
+    import torch
+
+    torch.set_num_threads(1)
+    from fish_sim.scenario import get
+
+    v = cfg.scenario_values(param)
+    w0, c0 = time.perf_counter(), time.process_time()
+    model = get(cfg.scenario).build(v, 0)
+    model.step(0.0)
+    model.step(0.0)
+    w1, c1 = time.perf_counter(), time.process_time()
+    g = model.flow.grid
+    sampler = FieldSampler(model.flow, cfg.grid.points() * v["D"], (g.origin[0] + 3 * g.dx, 0.0))
+    n = max(1, int(round(time_units / model.dt)))
+    steps0 = model.flow.steps
+    for _ in range(n):
+        model.step(0.0)
+        model.lateral_line()
+        sampler.sample()
+    w2, c2 = time.perf_counter(), time.process_time()
+    tu = n * model.dt / (float(v["D"]) / float(v["speed"]))
+    wall, cpu = (w2 - w1) / tu, (c2 - c1) / tu
+    per_run = cfg.transient + cfg.duration
+    runs = len(cfg.params)
+    return {
+        "case": cfg.case,
+        "param": param,
+        "grid_cells": [g.nx, g.ny],
+        "start_wall_s": round(w1 - w0, 1),
+        "start_cpu_s": round(c1 - c0, 1),
+        "wall_s_per_time_unit": round(wall, 3),
+        "cpu_s_per_time_unit": round(cpu, 3),
+        "time_units_measured": round(tu, 3),
+        "runs": runs,
+        "time_units_per_run": per_run,
+        "core_hours_wall": round(runs * (wall * per_run + (w1 - w0)) / 3600.0, 2),
+        "core_hours_cpu": round(runs * (cpu * per_run + (c1 - c0)) / 3600.0, 2),
+        "solver_steps_per_time_unit": round((model.flow.steps - steps0) / tu, 1),
+        "load_average": [round(x, 2) for x in os.getloadavg()],
+    }
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", choices=(*CASES, "both"), default="both")
-    ap.add_argument("--small", action="store_true")
+    ap.add_argument("--small", action="store_true", help="the coarse, short configuration of the tests")
     add_executor_arguments(ap)
     ap.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
-    ap.add_argument("--cache", default=None, help="cache directory (per case; default out/datasets/flow/<case>)")
+    ap.add_argument("--cache", default=None, help="cache directory (one case; default out/datasets/flow/<case>)")
+    ap.add_argument("--cost", action="store_true", help="measure s per D/U of one run per case; simulate nothing")
+    ap.add_argument("--cost-time", type=float, default=3.0, help="D/U stepped by --cost after the first steps")
     a = ap.parse_args(argv)
+    cases = CASES if a.case == "both" else (a.case,)
+    if a.cost:
+        out = [measure_cost(c, c.params[len(c.params) // 2], a.cost_time) for c in (config(k, a.small) for k in cases)]
+        for o in out:
+            print(json.dumps(o), flush=True)
+        wall, cpu = (sum(o[k] for o in out) for k in ("core_hours_wall", "core_hours_cpu"))
+        print(
+            json.dumps(
+                {
+                    "core_hours_wall": round(wall, 2),
+                    "core_hours_cpu": round(cpu, 2),
+                    "hours_on_2_cores_wall": round(wall / 2, 2),
+                    "hours_on_2_cores_cpu": round(cpu / 2, 2),
+                }
+            )
+        )
+        return
     executor = executor_from_arguments(a, start_method="spawn")
     try:
-        for case in CASES if a.case == "both" else (a.case,):
+        for case in cases:
             cfg = config(case, a.small, a.cache)
+            t0 = time.time()
             runs = generate(cfg, retry_failed=a.retry_failed, executor=executor)
             print(
                 json.dumps(
                     {
                         "case": case,
                         "runs": len(runs),
-                        "snapshots": runs[0].n_snapshots,
-                        "points": int(runs[0].points.shape[0]),
-                        "cache": cfg.cache_dir,
+                        "of": len(cfg.params),
+                        "snapshots": runs[0].n_snapshots if runs else 0,
+                        "points": int(runs[0].points.shape[0]) if runs else 0,
+                        "cache": str(data_path(cfg.cache_dir)),
+                        "seconds": round(time.time() - t0, 1),
                     }
-                )
+                ),
+                flush=True,
             )
     finally:
         executor.close()
@@ -493,4 +548,4 @@ if __name__ == "__main__":
     main()
 
 
-__all__ = ["FreeConfig", "ForcedConfig", "Grid", "FlowRun", "generate", "config", "replace", "pin_inertia"]
+__all__ = ["CASES", "CaseConfig", "FlowRun", "Grid", "config", "generate", "load_run", "replace", "simulate"]

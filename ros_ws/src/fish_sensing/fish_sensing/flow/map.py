@@ -5,41 +5,38 @@ trained with Adam on the mean-squared error (eq. 6.41) and the early stopping of
 epoch the validation loss L_v is computed; the best weights are kept, and once 100 epochs have passed
 training stops when L_v > 1.2 L_min.
 
-Reduced output basis (the issue's 5 MB limit). Y has (2a - 1)(3 P + 1) entries, thousands for a grid
-of a few hundred points, and a 1500-wide output layer over it alone would exceed 5 MB. So the network
-predicts the coefficients of Y in a POD basis of the training targets: Y is centred, the entries of
-mode i weighted by the RMS of its amplitude (so that the loss measures the error of the reconstructed
-field psi_i alpha_i, ``fit_output_basis``), and projected on the leading ``basis_rank`` principal
-directions. The weights are stored in float16 (the model file is the network, the basis and the
-normalization); the scores in the manifest are those of the stored (rounded) model.
+Windows (``CaseSpec``): the DMD takes every ``stride``-th sample of the 0.1 D/U lateral line and field
+(dt = 0.5 D/U by default), windows of m + 1 snapshots (m = 60: 30 D/U, about 3.5 shedding periods; the
+seed's 100 and 50 at dt = 1 D/U would need longer runs than the 3 h budget of ``flow.dataset`` allows).
 
-Amplitude alignment (``CaseSpec.aligned``, on by default). After eqs. 6.31-6.32 the amplitudes of the
-oscillating modes still turn with the window start b, surface and field alike. Both are rotated by
-the phase of the surface amplitude of the same labelled mode (``flow_modes.align``), so X and Y no
-longer depend on b for a phase-locked flow, and the phase is put back after the map
-(``flow_modes.unalign``). Without it, the map over these few windows learned nothing beyond the mean
-of Y, whose oscillating amplitudes average to zero. With it, the training mean of Y is already a good
-answer; ``bench/flow_eval.py`` reports that baseline next to the map.
+Mode selection (§6.4.1), with the search ranges recomputed on these flows from the training runs
+(``case_data``; the values found go into the model's meta and the manifest):
+- free: eq. 6.25's second harmonic is searched between the quantiles (10 %, 90 %) of the ratios
+  angle(lambda_3) / angle(lambda_2) that the chapter's rule (ratio > 1.1, no upper limit) finds on the
+  training windows' field DMD, widened by ``ratio_margin``;
+- forced: the forcing and harmonic bands w dt +- hw dt, 2 w dt +- 2 hw dt (eqs. 6.28, 6.30, hw = 0.04 rad
+  per D/U, the seed's 1.00..1.08 at dt = 1) and the unforced band from the dominant remaining field phase
+  over the training windows plus ``band_margin`` dt (§6.4.1.2).
 
-Splits (§6.4.4): in every run but the test one, ``windows_per_run`` window starts are drawn with the
-seed from all valid starts (the whole run), and a ``val_fraction`` of them, disjoint from the rest,
-validate; the test run (U* = 15 for the free case, A = 0.5 for the forced) is never seen in training.
+Reduced output basis. Y has (2a - 1)(3 P + 1) entries, tens of thousands for the field grid, and a
+1500-wide output layer over it alone would exceed the 5 MB of a shipped model. So the network predicts
+the coefficients of Y in a POD basis of the training targets: Y is centred, the entries of mode i
+weighted by the RMS of its amplitude (so that the loss measures the error of the reconstructed field
+psi_i alpha_i, ``fit_output_basis``), and projected on the leading ``basis_rank`` principal directions.
+The weights are stored in float16; the scores in the manifest are those of the stored (rounded) model.
 
-Targets (``CaseSpec.targets``). In the aligned frame a phase-locked run has one set of field modes;
-what Y varies by from window to window is mostly DMD fitting noise (the true Y of the test windows,
-put through eq. 6.42 with the surface eigenvalues, reconstructs *worse* than the training mean).
-Trained on those per-window Y, the network learned which run a window came from and nothing that
-carried to a new parameter. With ``targets="run_mean"`` (default) each training window's target is
-the mean Y of its run's training windows (windows whose Y is an outlier, ``outlier_mad``, left out):
-the map learns the flow's field modes as a function of the surface modes. Validation keeps the
-per-window Y. The coefficients of the output basis are scaled to unit mean variance (in ``y_scale``).
+Amplitude alignment (``CaseSpec.aligned``). After eqs. 6.31-6.32 the amplitudes of the oscillating modes
+still turn with the window start b, surface and field alike. Both are rotated by the phase of the
+surface amplitude of the same labelled mode (``modes.align``), so X and Y no longer depend on b for a
+phase-locked flow, and the phase is put back after the map (``modes.unalign``).
 
-What the map adds beyond the training mean (``bench/flow_eval.py`` reports both, and the test run's
-own mean Y, the best answer constant over a run): forced (A = 0.5, interpolation) the surface tells
-the amplitude and the map beats the mean (so it does with A = 0.3 or 0.7 held out, and over seeds);
-free (U* = 15, extrapolation) the field modes hardly change with U* in these flows (2 % of the
-variance of Y is between runs), the test run's own mean Y scores no better than the training mean,
-and neither does the map (nor one tested on U* = 8, interpolation).
+Splits (§6.4.4): in every training run, ``windows_per_run`` window starts are drawn with the seed from
+all valid starts (the whole recorded run), and a ``val_fraction`` of them, disjoint from the rest,
+validate; the held-out runs (``CaseSpec.test_params``: free U* = 8, 12, 15; forced A = 0.5, 0.8) are never
+seen in training. Targets (``targets="run_mean"``, default): each training window's target is the mean Y
+of its run's training windows (windows whose Y is an outlier, ``outlier_mad``, left out): in the aligned
+frame a phase-locked run has one set of field modes, and what Y varies by from window to window is DMD
+fitting noise the network would otherwise memorise. ``targets="window"`` is the chapter's.
 
     python -m fish_sensing.flow.map [--case free|forced|both] [--small] [--out fish_sensing/models]
 """
@@ -59,8 +56,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from fish_sensing.flow import dataset as flow_dataset
-from fish_sensing.flow import modes as flow_modes
+from fish_sensing.flow import dataset, modes
 
 HIDDEN = (500, 1000, 1500)
 MAX_MODEL_BYTES = 5_000_000
@@ -72,65 +68,63 @@ class CaseSpec:
 
     case: str
     window: int  # m: snapshots in X (the window holds m + 1)
+    stride: int  # sampling steps per DMD snapshot (dt_DMD = stride x the lateral line's interval)
     rank: int  # truncation r of the field DMD
-    test_param: float
+    test_params: tuple[float, ...]  # the held-out runs (U* or A)
     windows_per_run: int = 0  # window starts drawn per run (train + val); 0: every valid start
     val_fraction: float = 0.2  # of each run's drawn starts, for validation
     targets: str = "run_mean"  # "run_mean" (denoised, see the module doc) or "window" (the chapter's)
     outlier_mad: float = 6.0  # training windows with RMS scaled Y > median + k MAD are dropped; 0: keep all
-    horizon: float = 20.0  # reconstruction length [time units c / U] (§6.5)
-    zero_tol: float = flow_modes.ZERO_TOL
-    ratio: float = 1.1  # eq. 6.25
-    ratio_max: float = float("inf")  # upper limit of the second-harmonic search (flow_modes.HarmonicRule)
-    omega: float = 1.04  # forcing [rad/s] (forced case)
-    band_half_width: float = 0.04  # eq. 6.28: 1.00 < angle < 1.08
-    band_margin: float = 0.02  # §6.4.1.2
+    horizon: float = 20.0  # reconstruction length [D/U] (§6.5)
+    zero_tol: float = modes.ZERO_TOL  # [rad], eq. 6.24
+    ratio: float = 1.1  # eq. 6.25: lower limit of the recomputed second-harmonic ratio range
+    ratio_margin: float = 0.1  # added on both sides of the recomputed ratio range
+    omega: float = 1.04  # forcing [rad per D/U] (forced case)
+    band_half_width: float = 0.04  # [rad per D/U]: eq. 6.28, 1.00 < angle < 1.08 at dt = 1
+    band_margin: float = 0.02  # [rad per D/U] (§6.4.1.2 at dt = 1)
     basis_rank: int = 32
-    aligned: bool = True  # amplitudes in the surface amplitude's phase (flow_modes.align)
-    delays: int = 6  # surface delay embedding (flow_modes.delay_embed); 1 is the chapter's exact DMD
-    persistence: bool = True  # rank modes by |alpha| mean |lambda|^q (flow_modes.mode_magnitude)
+    aligned: bool = True  # amplitudes in the surface amplitude's phase (modes.align)
+    persistence: bool = True  # rank modes by |alpha| mean |lambda|^q (modes.mode_magnitude)
     seed: int = 2023
 
     def __post_init__(self):
-        if self.case not in flow_dataset.CASES:
-            raise ValueError(f"case must be one of {flow_dataset.CASES}, got {self.case!r}")
-        if self.window < 3 or self.rank < 2:
-            raise ValueError(f"window must be >= 3 and rank >= 2, got {self.window}, {self.rank}")
+        if self.case not in dataset.CASES:
+            raise ValueError(f"case must be one of {dataset.CASES}, got {self.case!r}")
+        if self.window < 3 or self.rank < 2 or self.stride < 1:
+            raise ValueError(
+                f"window must be >= 3, rank >= 2 and stride >= 1, got {self.window}, {self.rank}, {self.stride}"
+            )
+        if not self.test_params:
+            raise ValueError("test_params must name at least one held-out run")
         if self.windows_per_run < 0 or not 0.0 < self.val_fraction < 1.0:
             raise ValueError(f"windows_per_run must be >= 0 and val_fraction in (0, 1), got {self}")
         if self.targets not in ("run_mean", "window"):
             raise ValueError(f"targets must be 'run_mean' or 'window', got {self.targets!r}")
+        if not self.horizon > 0:
+            raise ValueError(f"horizon must be positive [D/U], got {self.horizon}")
 
     def last_start(self, n_snapshots: int) -> int:
         """The last window start b with b + m <= M - 1."""
         return n_snapshots - 1 - self.window
 
-    @property
-    def first_start(self) -> int:
-        """The first window start: the delay embedding needs d - 1 earlier samples."""
-        return self.delays - 1
+    def is_test(self, param: float) -> bool:
+        return any(abs(param - p) < 1e-9 for p in self.test_params)
+
+    @classmethod
+    def from_meta(cls, d: dict) -> CaseSpec:
+        """The spec stored in a map's meta (lists back to tuples)."""
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in d.items()})
 
 
 def default_spec(case: str, small: bool = False) -> CaseSpec:
-    """The splits of §6.4.4 scaled to this project's runs (free: 260 snapshots at 40 Hz, forced: 130 at 1 Hz)."""
-    if case == "free":
-        if small:
-            return CaseSpec("free", window=16, rank=8, test_param=12.0, horizon=4.0, basis_rank=8)
-        return CaseSpec(
-            "free",
-            window=100,
-            rank=20,
-            test_param=15.0,
-            windows_per_run=60,
-            ratio=1.5,
-            ratio_max=2.5,
-            basis_rank=12,
-        )
-    if case == "forced":
-        if small:
-            return CaseSpec("forced", window=12, rank=8, test_param=0.4, horizon=4.0, basis_rank=8)
-        return CaseSpec("forced", window=50, rank=20, test_param=0.5, basis_rank=8)
-    raise ValueError(f"case must be one of {flow_dataset.CASES}, got {case!r}")
+    """The windows and splits of §6.4.4 on ``flow.dataset``'s runs (free 90 D/U, forced 80 D/U at 0.1 D/U)."""
+    if case not in dataset.CASES:
+        raise ValueError(f"case must be one of {dataset.CASES}, got {case!r}")
+    if small:
+        test = dataset.small_config(case, "").test
+        return CaseSpec(case, window=20, stride=2, rank=8, test_params=test, horizon=2.0, basis_rank=4)
+    test = dataset.full_config(case, "").test
+    return CaseSpec(case, window=60, stride=5, rank=20, test_params=test, windows_per_run=60, basis_rank=16)
 
 
 # --- samples -------------------------------------------------------------------------------------
@@ -138,7 +132,8 @@ def default_spec(case: str, small: bool = False) -> CaseSpec:
 
 @dataclass
 class CaseData:
-    """The runs of a case as DMD-ready matrices: S (ks, M) and F (3 P', M) per run, the mask, the rule."""
+    """The runs of a case (at the DMD interval) as matrices: S (ks, M) and F (3 P', M) per run, the mask,
+    the selection rule and the values its ranges were recomputed from."""
 
     spec: CaseSpec
     runs: list
@@ -146,7 +141,7 @@ class CaseData:
     surface: list
     fields: list
     rule: object = None
-    unforced_phases: list = field(default_factory=list)
+    rule_values: list = field(default_factory=list)
 
     @property
     def params(self) -> list[float]:
@@ -156,6 +151,11 @@ class CaseData:
     def n_points(self) -> int:
         return int(self.mask.sum())
 
+    @property
+    def dt(self) -> float:
+        """The DMD's snapshot interval [s]."""
+        return self.runs[0].dt
+
     def run_index(self, param: float) -> int:
         for i, r in enumerate(self.runs):
             if abs(r.param - param) < 1e-9:
@@ -163,67 +163,91 @@ class CaseData:
         raise ValueError(f"no run with parameter {param} (have {self.params})")
 
     def windows(self, i: int, b: int) -> tuple[np.ndarray, np.ndarray]:
-        m, d = self.spec.window, self.spec.delays
-        if b < d - 1:
-            raise ValueError(f"window start {b} < {d - 1}: the delay embedding needs earlier samples")
-        return self.surface[i][:, b - d + 1 : b + m + 1], self.fields[i][:, b : b + m + 1]
+        """Surface S (ks, m + 1) and field F (3 P', m + 1) of run i from snapshot b."""
+        m = self.spec.window
+        if not 0 <= b <= self.spec.last_start(self.runs[i].n_snapshots):
+            raise ValueError(f"window start {b} outside [0, {self.spec.last_start(self.runs[i].n_snapshots)}]")
+        return self.surface[i][:, b : b + m + 1], self.fields[i][:, b : b + m + 1]
+
+
+def load_runs(case: str, spec: CaseSpec, small: bool = False, cache_dir: str | None = None, **generate) -> list:
+    """The runs of ``flow.dataset.config(case, small, cache_dir)`` at the DMD interval (``spec.stride``)."""
+    cfg = dataset.config(case, small, cache_dir)
+    return dataset.generate(cfg, stride=spec.stride, **generate)
 
 
 def case_data(runs, spec: CaseSpec, mask: np.ndarray | None = None, rule=None) -> CaseData:
-    """Matrices of the runs; the selection rule of the case (the forced bands recomputed from training data)."""
+    """Matrices of the runs (at the DMD interval); the case's selection rule, recomputed from the training
+    runs unless given (§6.4.1)."""
     if not runs:
         raise ValueError("no runs")
-    mask = flow_modes.field_mask(runs) if mask is None else np.asarray(mask, bool)
-    surface = [flow_modes.surface_matrix(r.surface, r.ambient, r.rho, r.U) for r in runs]
-    fields = [flow_modes.field_matrix(r.pressure, r.velocity, mask, r.rho, r.U) for r in runs]
+    if not any(not spec.is_test(r.param) for r in runs):
+        raise ValueError(f"every run is held out ({spec.test_params}): nothing to train on")
+    mask = modes.field_mask(runs) if mask is None else np.asarray(mask, bool)
+    surface = [modes.surface_matrix(r.surface, r.ambient, r.rho, r.U) for r in runs]
+    fields = [modes.field_matrix(r.pressure, r.velocity, mask, r.rho, r.U) for r in runs]
     data = CaseData(spec, list(runs), mask, surface, fields)
-    need = spec.window + spec.delays + 1  # at least two window starts
-    if runs[0].n_snapshots < need:
-        raise ValueError(f"runs have {runs[0].n_snapshots} snapshots; the windows of {spec} need {need}")
-    if rule is None:
-        rule = _case_rule(data)
-    data.rule = rule
+    need = spec.window + 2  # at least two window starts
+    if min(r.n_snapshots for r in runs) < need:
+        raise ValueError(
+            f"runs have {min(r.n_snapshots for r in runs)} snapshots; windows of {spec.window} need {need}"
+        )
+    data.rule = _case_rule(data) if rule is None else rule
     return data
+
+
+def _rule_windows(data: CaseData, per_run: int = 5):
+    """Field windows of the training runs for recomputing the search ranges: ``per_run`` evenly spaced."""
+    for i, r in enumerate(data.runs):
+        if data.spec.is_test(r.param):
+            continue
+        for b in np.linspace(0, data.spec.last_start(r.n_snapshots), per_run).astype(int):
+            yield data.windows(i, int(b))[1]
 
 
 def _case_rule(data: CaseData):
     spec = data.spec
+    m = spec.window if spec.persistence else None
+    dt = data.dt / data.runs[0].time_unit  # [D/U]
     if spec.case == "free":
-        return flow_modes.HarmonicRule(spec.zero_tol, spec.ratio, spec.ratio_max)
-    # Forced (§6.4.1.2): forcing and harmonic bands from w dt; the unforced mode's band from the
-    # dominant remaining phase of the field modes over the training runs.
-    dt = data.runs[0].dt
-    known = flow_modes.forcing_bands(spec.omega, dt, spec.band_half_width)
-    phases = []
-    for i, r in enumerate(data.runs):
-        if abs(r.param - spec.test_param) < 1e-9:
-            continue
-        for b in np.linspace(spec.first_start, spec.last_start(r.n_snapshots), 5).astype(int):
-            _, fw = data.windows(i, int(b))
-            phases.append(
-                flow_modes.dominant_phase(
-                    flow_modes.field_dmd(fw, spec.rank), known, spec.zero_tol, spec.window if spec.persistence else None
-                )
-            )
-    data.unforced_phases = phases
-    band = flow_modes.recompute_band(phases, spec.band_margin)
-    return flow_modes.forced_rule(spec.omega, dt, band, spec.band_half_width)
+        # eq. 6.25 recomputed: the second harmonic's range from the ratios the chapter's rule finds
+        ratios = [
+            modes.harmonic_ratio(modes.field_dmd(fw, spec.rank), spec.zero_tol, spec.ratio, m)
+            for fw in _rule_windows(data)
+        ]
+        data.rule_values = ratios
+        lo, hi = modes.recompute_band(ratios, spec.ratio_margin, (0.1, 0.9), (spec.ratio, np.inf))
+        return modes.HarmonicRule(spec.zero_tol, lo, hi)
+    # forced (§6.4.1.2): forcing and harmonic bands from w dt; the unforced mode's band from the
+    # dominant remaining phase of the field modes over the training runs
+    known = modes.forcing_bands(spec.omega, dt, spec.band_half_width * dt)
+    phases = [
+        modes.dominant_phase(modes.field_dmd(fw, spec.rank), known, spec.zero_tol, m) for fw in _rule_windows(data)
+    ]
+    data.rule_values = phases
+    band = modes.recompute_band(phases, spec.band_margin * dt)
+    return modes.forced_rule(spec.omega, dt, band, spec.band_half_width * dt)
 
 
 def split_starts(data: CaseData, split: str) -> list[tuple[int, int]]:
-    """(run index, b) pairs of a split: train/val drawn per run over the whole run (disjoint), test every start."""
+    """(run index, b) pairs of a split: train/val drawn per training run over the whole run (disjoint),
+    test every start of every held-out run."""
     spec = data.spec
     if split not in ("train", "val", "test"):
         raise ValueError(f"split must be train, val or test, got {split!r}")
     if split == "test":
-        i = data.run_index(spec.test_param)
-        return [(i, b) for b in range(spec.first_start, spec.last_start(data.runs[i].n_snapshots) + 1)]
+        return [
+            (i, b)
+            for i, r in enumerate(data.runs)
+            if spec.is_test(r.param)
+            for b in range(0, spec.last_start(r.n_snapshots) + 1)
+        ]
     rng = np.random.default_rng(spec.seed)  # one draw per run serves both splits, so they are disjoint
     out = []
     for i, r in enumerate(data.runs):
-        if abs(r.param - spec.test_param) < 1e-9:
+        if spec.is_test(r.param):
             continue
-        starts = np.arange(spec.first_start, spec.last_start(r.n_snapshots) + 1)
+        starts = np.arange(0, spec.last_start(r.n_snapshots) + 1)
         n = starts.size if spec.windows_per_run == 0 else min(spec.windows_per_run, starts.size)
         take = rng.permutation(starts)[:n]
         n_val = min(max(1, int(round(spec.val_fraction * n))), n - 1)
@@ -231,33 +255,29 @@ def split_starts(data: CaseData, split: str) -> list[tuple[int, int]]:
     return out
 
 
-def raw_modes(data: CaseData, starts) -> list[flow_modes.WindowModes]:
-    """Selected (not yet normalized) surface and field modes of the given windows."""
+def raw_modes(data: CaseData, starts) -> list[modes.WindowModes]:
+    """Selected (not yet normalised) surface and field modes of the given windows."""
     out = []
     for i, b in starts:
         sw, fw = data.windows(i, b)
-        out.append(
-            flow_modes.window_modes(
-                sw, data.rule, fw, data.spec.rank, delays=data.spec.delays, persistence=data.spec.persistence
-            )
-        )
+        out.append(modes.window_modes(sw, data.rule, fw, data.spec.rank, persistence=data.spec.persistence))
     return out
 
 
 def features(wms, s_ref, f_ref, aligned: bool = True) -> tuple[np.ndarray, np.ndarray]:
-    """X (W, (2a-1)(ks+1)) and Y (W, (2a-1)(kf+1)) of eqs. 6.37-6.38 after phase normalization.
+    """X (W, (2a-1)(ks+1)) and Y (W, (2a-1)(kf+1)) of eqs. 6.37-6.38 after phase normalisation.
 
-    aligned: amplitudes rotated by the surface amplitude's phase (``flow_modes.align``).
+    aligned: amplitudes rotated by the surface amplitude's phase (``modes.align``).
     """
     xs, ys = [], []
     for w in wms:
-        s = flow_modes.normalize_phase(w.surface, s_ref)
-        f = flow_modes.normalize_phase(w.field, f_ref)
+        s = modes.normalize_phase(w.surface, s_ref)
+        f = modes.normalize_phase(w.field, f_ref)
         if aligned:
-            ph = flow_modes.surface_phase(s)
-            s, f = flow_modes.align(s, ph), flow_modes.align(f, ph)
-        xs.append(flow_modes.feature_vector(s))
-        ys.append(flow_modes.feature_vector(f))
+            ph = modes.surface_phase(s)
+            s, f = modes.align(s, ph), modes.align(f, ph)
+        xs.append(modes.feature_vector(s))
+        ys.append(modes.feature_vector(f))
     return np.array(xs), np.array(ys)
 
 
@@ -530,15 +550,15 @@ def train_map(
 
 
 def rule_meta(rule) -> dict:
-    if isinstance(rule, flow_modes.HarmonicRule):
+    if isinstance(rule, modes.HarmonicRule):
         return {"kind": "harmonic", "zero_tol": rule.zero_tol, "ratio": rule.ratio, "ratio_max": rule.ratio_max}
     return {"kind": "bands", "zero_tol": rule.zero_tol, "bands": [list(b) for b in rule.bands]}
 
 
 def rule_from_meta(m: dict):
     if m["kind"] == "harmonic":
-        return flow_modes.HarmonicRule(m["zero_tol"], m["ratio"], m.get("ratio_max", float("inf")))
-    return flow_modes.BandRule(tuple(tuple(b) for b in m["bands"]), m["zero_tol"])
+        return modes.HarmonicRule(m["zero_tol"], m["ratio"], m.get("ratio_max", float("inf")))
+    return modes.BandRule(tuple(tuple(b) for b in m["bands"]), m["zero_tol"])
 
 
 def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tuple[FlowMap, dict]:
@@ -546,8 +566,8 @@ def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tu
     spec = data.spec
     tr_starts, va_starts = split_starts(data, "train"), split_starts(data, "val")
     tr, va = raw_modes(data, tr_starts), raw_modes(data, va_starts)
-    s_ref = flow_modes.reference_elements([w.surface for w in tr])
-    f_ref = flow_modes.reference_elements([w.field for w in tr])
+    s_ref = modes.reference_elements([w.surface for w in tr])
+    f_ref = modes.reference_elements([w.field for w in tr])
     x_t, y_t = features(tr, s_ref, f_ref, spec.aligned)
     x_v, y_v = features(va, s_ref, f_ref, spec.aligned)
     run_t = np.array([i for i, _ in tr_starts])
@@ -575,11 +595,13 @@ def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tu
             float(r0.points[:, 1].min()),
             float(r0.points[:, 1].max()),
         ],
-        "dt": r0.dt,
+        "dt": r0.dt,  # the DMD's snapshot interval [s]
+        "sample_dt": r0.dt / spec.stride,  # the lateral line's interval [s]
         "rho": r0.rho,
         "U": r0.U,
-        "chord": r0.chord,
-        "train_params": [p for p in data.params if abs(p - spec.test_param) > 1e-9],
+        "D": r0.D,
+        "train_params": [p for p in data.params if not spec.is_test(p)],
+        "rule_values": [v for v in data.rule_values if v is not None],
     }
     fmap, info = train_map(x_t, y_t, x_v, y_v, n_field, a, spec.basis_rank, cfg, meta, log)
     info.update(
@@ -592,7 +614,8 @@ def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tu
 
 
 def shipped_folder() -> Path:
-    return Path(__file__).resolve().parent / "models"
+    """fish_sensing/models/ (the maps the node loads)."""
+    return Path(__file__).resolve().parents[1] / "models"
 
 
 def model_path(folder: Path, case: str) -> Path:
@@ -600,26 +623,30 @@ def model_path(folder: Path, case: str) -> Path:
 
 
 def main(argv=None):
-    from fish_sensing.flow import reconstruction as flow_reconstruction
+    from fish_sensing.flow import reconstruction
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--case", choices=(*flow_dataset.CASES, "both"), default="both")
-    ap.add_argument("--small", action="store_true")
+    ap.add_argument("--case", choices=(*dataset.CASES, "both"), default="both")
+    ap.add_argument("--small", action="store_true", help="the small dataset of the tests (simulated if missing)")
     ap.add_argument("--out", default=str(shipped_folder()))
-    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--cache", default=None, help="dataset cache (one case; default out/datasets/flow/<case>)")
+    ap.add_argument("--simulate", action="store_true", help="simulate runs missing from the cache")
+    ap.add_argument("--processes", type=int, default=2, help="with --simulate or --small")
     ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
     a = ap.parse_args(argv)
+    torch.set_num_threads(1)
     out = Path(a.out)
     manifest_path = out / "flow_manifest.json"
-    for case in flow_dataset.CASES if a.case == "both" else (a.case,):
-        cfg = flow_dataset.config(case, a.small)
-        runs = flow_dataset.generate(cfg, a.processes)
-        data = case_data(runs, default_spec(case, a.small))
+    for case in dataset.CASES if a.case == "both" else (a.case,):
+        spec = default_spec(case, a.small)
+        cfg = dataset.config(case, a.small, a.cache)
+        runs = dataset.generate(cfg, a.processes, stride=spec.stride, cached_only=not (a.small or a.simulate))
+        data = case_data(runs, spec)
         fmap, info = train_case(data, TrainConfig(max_epochs=a.max_epochs), log=lambda s: print(s, flush=True))
         size = fmap.save(model_path(out, case))
         if size >= MAX_MODEL_BYTES:
             print(f"warning: {model_path(out, case)} is {size} bytes (>= 5 MB)", file=sys.stderr)
-        scores = flow_reconstruction.evaluate(data, FlowMap.load(model_path(out, case)))
+        scores = reconstruction.evaluate(data, FlowMap.load(model_path(out, case)))
         # re-read: another case may have been trained meanwhile by another process
         manifest = json.loads(manifest_path.read_text()) if manifest_path.exists() else {}
         manifest[case] = {
@@ -629,12 +656,15 @@ def main(argv=None):
             "command": "python -m fish_sensing.flow.map " + " ".join(argv if argv is not None else sys.argv[1:]),
             "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
             "dataset": asdict(cfg),
+            "spec": asdict(spec),
+            "rule": rule_meta(data.rule),
             "training": {k: v for k, v in info.items() if k != "history"},
             "scores": scores.as_dict(),
             "output_basis": f"POD of amplitude-weighted Y ({fmap.meta.get('weighting')}), "
             f"{fmap.basis.shape[1]} coefficients (5 MB limit)",
-            "targets": data.spec.targets,
+            "targets": spec.targets,
         }
+        manifest_path.parent.mkdir(parents=True, exist_ok=True)
         manifest_path.write_text(json.dumps(manifest, indent=1, default=str) + "\n")
         print(json.dumps({case: scores.as_dict()}), flush=True)
 

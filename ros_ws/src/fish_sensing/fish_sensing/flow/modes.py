@@ -1,34 +1,32 @@
-"""Surface and field DMD modes of chapter 6: selection (§6.4.1), phase normalization (§6.4.2), features.
+"""Surface and field DMD modes of chapter 6: selection (§6.4.1), phase normalisation (§6.4.2), features.
 
-Surface data S (§6.3.1): the lateral-line pressures as pressure coefficients (p - p_inf) / (rho U^2),
-one row per sensor, decomposed by exact DMD (eq. 6.18). Field data F: non-dimensional pressure
-p / (rho U^2) and velocity (u, v) / U at the grid points outside the bodies, stacked
-[p; u; v] (3 P rows), decomposed by truncated DMD (eqs. 6.10-6.14). Both use ``fish_sensing.dmd``.
-
-Two departures from the dissertation, both because the surface here is 10 lateral-line sensors rather
-than every mesh vertex on the cylinder (and both reduce to the chapter's method with their defaults
-``delays=1``, ``persistence=False``):
-
-- delay embedding of the surface (``delay_embed``): each column of S stacks the last d samples, so that
-  exact DMD has 10 d modes to resolve the wake's frequencies (with d = 1, a 10 x 10 operator fits the
-  broadband panel-method pressures with strongly damped modes and misses the shedding frequency);
-- mode "magnitude" for the selection (eqs. 6.23-6.30) is |alpha| times the mean of |lambda|^q over
-  the window (``mode_magnitude``), so that a fast-decaying fitting mode with a large initial amplitude
-  does not outrank the steady shedding modes (the chapter notes such artefacts as rare; here they are not).
+Surface data S (§6.3.1): the lateral-line pressures on the downstream cylinder (the seed's 80 surface
+points) as pressure coefficients (p - p_inf) / (rho U^2), one row per point, decomposed by exact DMD
+(eq. 6.18). Field data F: non-dimensional pressure p / (rho U^2) and velocity (u, v) / U at the grid
+points outside the bodies, stacked [p; u; v] (3 P rows), decomposed by truncated DMD (eqs. 6.10-6.14).
+Both use ``fish_sensing.dmd``; snapshots are ``flow.map.CaseSpec.stride`` sampling steps apart.
 
 Mode selection picks a labelled modes from each decomposition:
 
 - ``HarmonicRule`` (free oscillation, eqs. 6.23-6.25): the zero-phase mode, the dominant mode of
-  phase above ``zero_tol``, the dominant mode of phase above ``ratio`` times the second's;
+  phase above ``zero_tol``, the dominant mode of phase between ``ratio`` and ``ratio_max`` times the
+  second's. The chapter's range is 1.1 with no upper limit; ``recompute_band`` over the ratios found
+  on the training windows recomputes it for these flows (``flow.map``);
 - ``BandRule`` (forced oscillation, eqs. 6.27-6.30): the zero-phase mode, then the dominant mode in
   each phase band. ``forced_rule`` builds the bands: the forcing frequency and its harmonic from
   w dt, and the unforced band recomputed from the data (``recompute_band``), as §6.4.1.2 does.
 
-Phase normalization (eqs. 6.31-6.32) rotates each mode so that a reference element is real and
+Mode "magnitude" for the selection is |alpha| (the chapter's) or, with ``persistence``, |alpha| times
+the mean of |lambda|^q over the window (``mode_magnitude``), so that a fast-decaying fitting mode with a
+large initial amplitude does not outrank the steady modes (exact DMD of a window of fewer snapshots
+than surface points interpolates the data and returns such modes).
+
+Phase normalisation (eqs. 6.31-6.32) rotates each mode so that a reference element is real and
 positive and counter-rotates its amplitude. The dissertation's reference is the first element; here
 it is an index per mode (``reference``), by default the element of largest mean magnitude over the
 training windows, because the first grid point or sensor can lie where a mode is nearly zero and its
-phase is noise. The real feature vectors are eqs. 6.34-6.38.
+phase is noise. The real feature vectors are eqs. 6.34-6.38; ``align`` also removes the window's
+start time from the amplitudes (``flow.map``).
 """
 
 from __future__ import annotations
@@ -62,10 +60,8 @@ class ModeSet:
 class HarmonicRule:
     """Eqs. 6.23-6.25: mean mode, first harmonic (phase > zero_tol), second (ratio x first < phase < ratio_max x first).
 
-    The chapter's ratio is 1.1 with no upper limit; for the panel-method wake the search range is
-    recomputed (``flow.map.default_spec``): its field spectrum has a cluster of modes just above the
-    shedding frequency and its 10-sensor surface spurious modes near pi, so the second harmonic is
-    searched between 1.5 and 2.5 times the first.
+    The chapter's ratio is 1.1 with no upper limit (eq. 6.25); ``flow.map`` recomputes the range from
+    the ratios found on the training windows (``recompute_band``).
     """
 
     zero_tol: float = ZERO_TOL
@@ -144,19 +140,6 @@ def field_dmd(window: np.ndarray, rank: int) -> dmd.DMDResult:
     """Truncated DMD of a field window F (kf, m+1) at rank r (eqs. 6.10-6.17), unsorted."""
     rank = min(rank, window.shape[1] - 1, window.shape[0])
     return dmd.truncated_dmd(window, rank, sort=False)
-
-
-def delay_embed(samples: np.ndarray, delays: int) -> np.ndarray:
-    """Delay-embedded surface matrix (ks d, M - d + 1): column j stacks samples j + d - 1, ..., j (newest first).
-
-    Column j belongs to the time of sample j + d - 1, so the embedding is causal (a node can build it
-    from the samples received so far).
-    """
-    samples = np.asarray(samples, float)
-    if delays < 1 or samples.shape[1] < delays:
-        raise ValueError(f"delays must be in [1, {samples.shape[1]}] for a window of {samples.shape[1]}, got {delays}")
-    n = samples.shape[1] - delays + 1
-    return np.vstack([samples[:, delays - 1 - k : delays - 1 - k + n] for k in range(delays)])
 
 
 def mode_magnitude(result: dmd.DMDResult, window: int | None = None) -> np.ndarray:
@@ -250,17 +233,36 @@ def dominant_phase(
     return float(angle[i[np.argmax(mode_magnitude(result, window)[i])]])
 
 
-def recompute_band(phases, margin: float = 0.02, quantiles=(0.05, 0.95)) -> tuple[float, float]:
-    """The search range of an unforced mode: the range of its identified phases plus a margin (§6.4.1.2).
+def recompute_band(
+    phases, margin: float = 0.02, quantiles=(0.05, 0.95), limits=(ZERO_TOL, np.pi)
+) -> tuple[float, float]:
+    """A search range recomputed from the data: the range of the identified values plus a margin (§6.4.1.2).
 
     Quantiles drop the few windows where another mode wins; the dissertation took the range
-    0.35..0.41 identified over A and added 0.02.
+    0.35..0.41 of the unforced mode's phase identified over A and added 0.02. limits clip the result
+    (phases: (zero_tol, pi); harmonic ratios of eq. 6.25: (1.1, inf)).
     """
     phases = np.asarray([p for p in phases if p is not None], float)
     if not phases.size:
         raise ValueError("no phases to build a band from")
     lo, hi = np.quantile(phases, quantiles)
-    return (max(float(lo) - margin, ZERO_TOL), min(float(hi) + margin, np.pi))
+    return (max(float(lo) - margin, limits[0]), min(float(hi) + margin, limits[1]))
+
+
+def harmonic_ratio(result: dmd.DMDResult, zero_tol: float = ZERO_TOL, ratio: float = 1.1, window: int | None = None):
+    """angle(lambda_3) / angle(lambda_2) of the chapter's free-oscillation rule (eqs. 6.24-6.25, ratio > 1.1, no
+    upper limit), or None: the values from which ``recompute_band`` recomputes the second harmonic's range."""
+    angle = np.angle(result.eigenvalues)
+    mag = mode_magnitude(result, window)
+    ok = angle > zero_tol
+    if not ok.any():
+        return None
+    i2 = int(np.flatnonzero(ok)[np.argmax(mag[ok])])
+    ok3 = angle > ratio * angle[i2]
+    if not ok3.any():
+        return None
+    i3 = int(np.flatnonzero(ok3)[np.argmax(mag[ok3])])
+    return float(angle[i3] / angle[i2])
 
 
 def forcing_bands(omega: float, dt: float, half_width: float = 0.04) -> tuple[tuple[float, float], ...]:
@@ -379,16 +381,15 @@ class WindowModes:
 
 
 def window_modes(
-    s_window, rule, f_window=None, rank: int = 20, s_ref=None, f_ref=None, delays: int = 1, persistence: bool = False
+    s_window, rule, f_window=None, rank: int = 20, s_ref=None, f_ref=None, persistence: bool = False
 ) -> WindowModes:
-    """Select (and, given references, normalize) the modes of a surface window and optionally a field window.
+    """Select (and, given references, normalise) the modes of a surface window S (ks, m + 1) and
+    optionally of the field window F (kf, m + 1) of the same snapshots (§6.4.1, eqs. 6.31-6.32).
 
-    s_window: raw surface samples (ks, m + d) (the last m + 1 columns after embedding line up with the
-    field window (kf, m + 1)); persistence: rank by ``mode_magnitude`` over the m of the window.
+    persistence: rank by ``mode_magnitude`` over the m of the window.
     """
-    emb = delay_embed(s_window, delays)
-    m = emb.shape[1] - 1 if persistence else None
-    s = select(surface_dmd(emb), rule, m)
+    m = s_window.shape[1] - 1 if persistence else None
+    s = select(surface_dmd(s_window), rule, m)
     f = select(field_dmd(f_window, rank), rule, m) if f_window is not None else None
     if s_ref is not None:
         s = normalize_phase(s, s_ref)

@@ -1,8 +1,9 @@
 """The flow_reconstructor node: the pressure and velocity field around the robot from its lateral line (ch. 6).
 
-Subscribes ``lateral_line`` (fish_msgs/LateralLine, sensor-data QoS) and keeps the last m + d samples
-(the shipped map's window and delay embedding). Every 1/``rate`` seconds of message time it
-reconstructs the field at the newest sample (eq. 6.42 with q = m, fish_sensing.flow.reconstruction)
+Subscribes ``lateral_line`` (fish_msgs/LateralLine, sensor-data QoS: the downstream cylinder's 80 surface
+points of the ``prism_cylinder`` or ``tandem_cylinders`` scenario, 10 Hz) and keeps the last m stride + 1
+samples (the map's window; every stride-th is a DMD snapshot). Every 1/``rate`` seconds of message time
+it reconstructs the field at the newest sample (eq. 6.42 with q = m, fish_sensing.flow.reconstruction)
 and publishes one sensor_msgs/Image per field, ``flow/pressure_image`` and ``flow/u_image`` (and
 ``flow/v_image``): ``rgb8`` through a blue-white-red map over +-``pressure_range`` Pa or
 +-``velocity_range`` m/s about the far field (0: the frame's own range), or ``32FC1`` with the values
@@ -77,7 +78,9 @@ class FlowReconstructorNode(Node):
             "case",
             "free",
             ParameterDescriptor(
-                description="shipped map to load when model_path is empty: free | forced", read_only=True
+                description="shipped map to load when model_path is empty: free (prism_cylinder) | forced "
+                "(tandem_cylinders)",
+                read_only=True,
             ),
         )
         self.declare_parameter("rate", 2.0, float_param("reconstructions per second of message time [Hz]", 0.01, 100.0))
@@ -90,6 +93,10 @@ class FlowReconstructorNode(Node):
         if case not in ("free", "forced"):
             raise ValueError(f"parameter case must be 'free' or 'forced', got {case!r}")
         path = self.get_parameter("model_path").value or str(model_path(shipped_folder(), case))
+        if not Path(path).is_file():
+            raise FileNotFoundError(
+                f"flow map {path} does not exist (train one: python -m fish_sensing.flow.map --case {case})"
+            )
         self.rec = Reconstructor(FlowMap.load(Path(path)))
         enc = self.get_parameter("encoding").value
         if enc not in ENCODINGS:
@@ -106,7 +113,7 @@ class FlowReconstructorNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"flow map {path}: {self.rec.n_sensors} sensors, window {self.rec.samples_needed} samples at "
-            f"{1.0 / self.rec.dt:g} Hz, grid {self.rec.grid_shape}"
+            f"{1.0 / self.rec.sample_dt:g} Hz (every {self.rec.stride}th a DMD snapshot), grid {self.rec.grid_shape}"
         )
 
     def _on_set_parameters(self, params) -> SetParametersResult:
@@ -139,12 +146,13 @@ class FlowReconstructorNode(Node):
             return self._refuse(t, f"{p.size} pressures, the map takes {self.rec.n_sensors}")
         if not (np.all(np.isfinite(p)) and math.isfinite(msg.ambient_pressure)):
             return self._refuse(t, "non-finite pressure")
-        if self.last_t is not None and abs((t - self.last_t) - self.rec.dt) > 0.25 * self.rec.dt:
+        dt = self.rec.sample_dt
+        if self.last_t is not None and abs((t - self.last_t) - dt) > 0.25 * dt:
             gap = t - self.last_t
             self.window.clear()
             self.warn(
                 "interval",
-                f"lateral-line interval {gap:.4f} s at t={t:.3f} s, the map expects {self.rec.dt:.4f} s; window restarts",
+                f"lateral-line interval {gap:.4f} s at t={t:.3f} s, the map expects {dt:.4f} s; window restarts",
             )
         self.last_t = t
         self.ambient = float(msg.ambient_pressure)
