@@ -1,72 +1,99 @@
-"""Field data of chapter 6: the reduced-velocity spring, the small free and forced runs, the cache."""
-
-import math
+"""Field data of chapter 6 on the viscous scenarios: samples, bodies, the cache, seeds, the configurations."""
 
 import numpy as np
 import pytest
 
-from fish_sensing.flow import dataset as flow_dataset
+from fish_sensing.flow import dataset
 
 
-def test_ellipse_added_moment_of_inertia_about_its_centre():
-    from fish_sim.physics.panel import geometry
-
-    a, b = 0.5, 0.2
-    ell = geometry.ellipse(a, b, 200)
-    i_body, i_added, total = flow_dataset.pin_inertia(ell, 2.0, 1.0, (0.0, 0.0))
-    # body: rho pi a b (a^2 + b^2) / 4; added (potential flow): pi rho (a^2 - b^2)^2 / 8
-    assert i_body == pytest.approx(2.0 * math.pi * a * b * (a * a + b * b) / 4, rel=1e-3)
-    assert i_added == pytest.approx(math.pi * (a * a - b * b) ** 2 / 8, rel=2e-2)
-    assert total == pytest.approx(i_body + i_added)
-    # about an off-centre pin both grow (parallel axis, and the added mass of the translation)
-    off = flow_dataset.pin_inertia(ell, 2.0, 1.0, (a, 0.0))
-    assert off[0] > i_body and off[1] > i_added
-
-
-def test_spring_gives_the_requested_reduced_velocity():
-    from fish_sim import scenario as scenarios
-
-    values = scenarios.get("obstacle").validate({})
-    for u_star in (1.0, 7.0, 15.0):
-        k, c, f_n = flow_dataset.free_spring(values, u_star, 0.2)
-        assert values["U_inf"] / (f_n * values["chord"]) == pytest.approx(u_star)
-        inertia = k / (2 * math.pi * f_n) ** 2
-        assert c / (2 * math.sqrt(k * inertia)) == pytest.approx(0.2)
-    assert flow_dataset.free_spring(values, 1.0, 0.2)[0] > flow_dataset.free_spring(values, 2.0, 0.2)[0]
-
-
-@pytest.mark.parametrize("case", flow_dataset.CASES)
-def test_small_runs_have_consistent_samples_and_are_cached_and_seeded(case, tmp_path):
-    cfg = flow_dataset.config(case, small=True, cache_dir=str(tmp_path / case))
-    cfg = flow_dataset.replace(
-        cfg, n_snapshots=12, **({"u_star": (6.0,)} if case == "free" else {"amplitudes": (0.5,)})
-    )
-    (run,) = flow_dataset.generate(cfg, processes=1, progress=False)
-    M, P = 12, cfg.grid.nx * cfg.grid.ny
-    assert run.surface.shape == (M, 10) and run.pressure.shape == (M, P) and run.velocity.shape == (M, P, 2)
-    assert np.all(np.isfinite(run.surface)) and run.dt == pytest.approx(1.0 / cfg.sample_rate)
-    assert np.abs(run.surface - run.ambient).max() > 0  # the lateral line feels the flow
-    outside = np.isfinite(run.pressure).all(axis=0)
-    assert outside.mean() > 0.8
-    # far from the bodies the velocity is near the free stream
-    assert np.median(run.velocity[:, outside, 0]) == pytest.approx(run.U, rel=0.3)
-    path = flow_dataset.run_path(cfg, cfg.params[0])
+@pytest.mark.parametrize("case", dataset.CASES)
+def test_small_runs_hold_the_lateral_line_and_the_field_and_are_cached(case, flow_small):
+    cfg, runs = flow_small[case]
+    assert [r.param for r in runs] == list(cfg.params) and all(r.case == case for r in runs)
+    stride = round(runs[0].dt / 0.1)
+    M = int(round(cfg.duration / 0.1)) // stride + 1
+    P = cfg.grid.nx * cfg.grid.ny
+    for run in runs:
+        assert run.surface.shape == (M, 80) and run.pressure.shape == (M, P) and run.velocity.shape == (M, P, 2)
+        assert np.all(np.isfinite(run.surface)) and run.ambient > 9e4  # absolute Pa
+        np.testing.assert_allclose(np.diff(run.t), run.dt, rtol=1e-6)
+        assert run.t[0] == pytest.approx(cfg.transient, abs=1e-6)  # the transient was discarded
+        assert np.abs(run.surface - run.ambient).max() > 0.05  # the cylinder feels the flow (rho U^2 = 1 Pa)
+        outside = np.isfinite(run.pressure).all(axis=0)
+        assert 0.8 < outside.mean() < 1.0  # the downstream cylinder's points are NaN
+        # far from the bodies the stream goes at about U
+        assert np.median(run.velocity[:, outside, 0]) == pytest.approx(run.U, rel=0.25)
+    # the points inside a body at each instant are NaN, and only those
+    run = runs[-1]
+    centres = [np.stack([np.full(M, 5.0 if case == "free" else 2.5), run.extra["y"]], axis=1)]
+    if case == "forced":  # the upstream cylinder heaves in anti-phase
+        centres.append(np.stack([np.zeros(M), -run.extra["y"]], axis=1))
+    d = np.min([np.linalg.norm(run.points[None] - c[:, None], axis=2) for c in centres], axis=0)
+    assert np.all(np.isnan(run.pressure[d < 0.5 - 1e-6])) and np.all(np.isnan(run.velocity[d < 0.5 - 1e-6]))
+    assert np.all(np.isfinite(run.pressure[d > 0.5 + 1e-6])) and (d < 0.5 - 1e-6).any()
+    # a second call reads the cache, simulating nothing
+    path = dataset.run_path(cfg, cfg.params[0])
     stamp = path.stat().st_mtime_ns
-    again = flow_dataset.generate(cfg, processes=1, progress=False)[0]
-    assert path.stat().st_mtime_ns == stamp  # read from the cache, not simulated again
-    np.testing.assert_array_equal(again.surface, run.surface)
-    # same seed, fresh cache: the same data
-    fresh = flow_dataset.generate(flow_dataset.replace(cfg, cache_dir=str(tmp_path / "again")), 1, False)[0]
-    np.testing.assert_array_equal(fresh.surface, run.surface)
-    np.testing.assert_array_equal(fresh.pressure, run.pressure)
+    again = dataset.generate(cfg, processes=1, progress=False, stride=stride, cached_only=True)
+    assert path.stat().st_mtime_ns == stamp
+    np.testing.assert_array_equal(again[0].surface, runs[0].surface)
+
+
+def test_the_free_cylinder_moves_and_the_forced_ones_follow_their_heave(flow_small):
+    _, free = flow_small["free"]
+    _, forced = flow_small["forced"]
+    assert all(np.ptp(r.extra["y"]) > 1e-4 for r in free)  # the spring cylinder is pushed across the stream
+    for r in forced:  # downstream cylinder: y = -A sin(omega t)
+        np.testing.assert_allclose(r.extra["y"], -r.param * np.sin(1.04 * r.t), atol=1e-6)
+
+
+def test_same_seed_gives_the_same_run_and_the_split_does_not_name_the_cache(tmp_path):
+    cfg = dataset.replace(
+        dataset.config("forced", small=True, cache_dir=str(tmp_path / "a")), transient=0.3, duration=0.4
+    )
+    a = dataset.simulate(cfg, 0.3)
+    b = dataset.simulate(cfg, 0.3)
+    np.testing.assert_array_equal(a.surface, b.surface)
+    np.testing.assert_array_equal(a.pressure, b.pressure)
+    other = dataset.replace(cfg, train=(0.1, 0.3), test=(0.9,))
+    assert dataset.run_path(other, 0.3) == dataset.run_path(cfg, 0.3)
+    assert dataset.run_path(dataset.replace(cfg, duration=0.5), 0.3) != dataset.run_path(cfg, 0.3)
+    with pytest.raises(FileNotFoundError, match="not in the cache"):
+        dataset.generate(cfg, processes=1, progress=False, cached_only=True)
+
+
+def test_full_configurations_and_their_cost_measurement():
+    free, forced = dataset.config("free"), dataset.config("forced")
+    assert 15.0 in free.test and len(free.test) >= 2 and 0.5 in forced.test and len(forced.test) >= 2
+    assert set(free.params) <= {float(u) for u in range(1, 16)} and min(free.train) == 1.0
+    assert set(forced.params) <= {round(0.1 * i, 1) for i in range(1, 11)} and min(forced.train) == 0.1
+    assert max(free.train) < 15.0 and min(forced.train) < 0.5 < max(forced.train)  # extra- and interpolation
+    for cfg in (free, forced):
+        v = dict(cfg.values)
+        assert (v["cells_per_d"], v["length"], v["width"], v["compile"], v["n_surface"]) == (20, 30.0, 15.0, True, 80)
+        cfg.scenario_values(cfg.params[-1])  # valid for the scenario
+    small = dataset.config("free", small=True)
+    cost = dataset.measure_cost(dataset.replace(small, grid=dataset.Grid(1, 9, -2, 2, 3, 3)), 6.0, 0.2)
+    assert cost["cpu_s_per_time_unit"] > 0 and cost["runs"] == 3 and cost["grid_cells"] == [96, 48]
 
 
 def test_bad_configurations_are_refused():
-    with pytest.raises(ValueError, match="u_star"):
-        flow_dataset.FreeConfig(u_star=(0.0,))
-    with pytest.raises(ValueError, match="whole number of steps"):
-        flow_dataset.ForcedConfig(dt=0.3)
+    cfg = dataset.config("free", small=True)
+    with pytest.raises(ValueError, match="overlap"):
+        dataset.replace(cfg, test=(6.0,))
+    with pytest.raises(ValueError, match="held-out"):
+        dataset.replace(cfg, test=())
+    with pytest.raises(ValueError, match="transient"):
+        dataset.replace(cfg, duration=0.0)
+    with pytest.raises(ValueError, match="swept parameter"):
+        dataset.replace(cfg, values=(("U_star", 3.0),))
+    with pytest.raises(ValueError, match="U_star"):
+        dataset.replace(cfg, test=(16.0,)).scenario_values(16.0)
     with pytest.raises(ValueError, match="grid"):
-        flow_dataset.Grid(0, -1, 0, 1, 4, 4)
+        dataset.Grid(0, -1, 0, 1, 4, 4)
     with pytest.raises(ValueError, match="case"):
-        flow_dataset.config("nope")
+        dataset.config("nope")
+    run = dataset.FlowRun("free", 1.0, 0.1, np.zeros(2), np.zeros((2, 1)), 0.0, np.zeros((2, 1)),
+                          np.zeros((2, 1, 2)), np.zeros((1, 2)), (1, 1), 1.0, 1.0, 1.0)  # fmt: skip
+    with pytest.raises(ValueError, match="stride"):
+        run.every(0)

@@ -6,7 +6,9 @@ m equally spaced times. Two algorithms:
 - ``exact_dmd``: the full operator K = Y X^+ (eq. 5.9) and its eigen-decomposition (eq. 5.10),
   for few observables such as the 10 lateral-line sensors;
 - ``truncated_dmd``: "standard" DMD through a rank-r SVD of X (eqs. 5.15-5.19), for field data
-  where n is large.
+  where n is large;
+- ``exact_dmd_svd``: the nonzero spectrum of the same K as ``exact_dmd`` with its exact modes, for
+  windows of fewer snapshots than observables (the 80 surface points of chapter 6).
 
 Both return mode amplitudes alpha (eqs. 5.14 and 5.21). ``sort_modes`` picks the three labelled
 modes of §5.4.2 and ``feature_vector`` builds Z of eq. 5.28. Plain numpy; no ROS.
@@ -99,6 +101,28 @@ def exact_dmd(data: np.ndarray, z0_index: int = 0) -> DMDResult:
     eigenvalues, modes = np.linalg.eig(k)
     modes = _unit_columns(modes)
     return DMDResult(eigenvalues, modes, _amplitudes(modes, data[:, z0_index]), k)
+
+
+def exact_dmd_svd(data: np.ndarray, rtol: float = 1e-10, z0_index: int = 0) -> DMDResult:
+    """Exact DMD through the SVD of X (Tu et al. 2014): the nonzero spectrum of K_s = Y X^+ (eqs. 5.9,
+    6.18) and its exact eigenvectors Phi = Y V S^-1 W, for snapshots with fewer columns than rows.
+
+    With m - 1 < n snapshot pairs, K_s has rank <= m - 1 and ``exact_dmd`` also returns n - m + 1 zero
+    eigenvalues whose eigenvectors are arbitrary null vectors (random phases, possibly large
+    amplitudes); here only the singular values above rtol x the largest are kept. The operator field
+    is the reduced r x r matrix A~ = U* Y V S^-1.
+    """
+    x, y = snapshot_pairs(data)
+    data = np.asarray(data, dtype=float)
+    u, s, vh = np.linalg.svd(x, full_matrices=False)
+    r = int(np.sum(s > rtol * s[0])) if s[0] > 0 else 0
+    if r < 1:
+        raise ValueError("the snapshots are all zero: no DMD mode")
+    v_s = vh[:r].conj().T / s[None, :r]
+    a_tilde = u[:, :r].conj().T @ y @ v_s
+    eigenvalues, w = np.linalg.eig(a_tilde)
+    modes = _unit_columns(y @ v_s @ w)
+    return DMDResult(eigenvalues, modes, _amplitudes(modes, data[:, z0_index]), a_tilde)
 
 
 def truncated_dmd(data: np.ndarray, rank: int, z0_index: int = 0, sort: bool = True) -> DMDResult:

@@ -1,41 +1,48 @@
 """Field data of chapter 6 on the viscous scenarios (§6.2.1, §6.3.1): lateral line and field, per run.
 
 Two cases, the seed's own flows at Re = 100 (fish_sim's ``prism_cylinder`` and ``tandem_cylinders``,
-lengths in D, times in D/U, U = D = rho = 1):
+lengths in D, times in D/U; D = U = rho = 1):
 
 - ``free`` (Fig. 6.1): a cylinder on a spring (m* = 10, zeta = 0.2) 5 D behind a square prism, over
-  U* = U / (f_n D). Trained on U* = 1, 2, 3, 5, 6, 7, 9, 10, 11, 13, 14; held out: U* = 15
-  (extrapolation, §6.4.4), 8 and 12 (interpolation).
-- ``forced`` (Fig. 6.2): two cylinders 2.5 D apart heaving in anti-phase, y = +-A sin(1.04 t), over A.
-  Trained on A = 0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.9, 1.0; held out: A = 0.5 (§6.4.4) and 0.8.
+  U* = U / (f_n D): trained on U* = 1, 3, 5, 7, 9, 11, 13; held out U* = 15 (extrapolation, §6.4.4)
+  and 8 (interpolation).
+- ``forced`` (Fig. 6.2): two cylinders 2.5 D apart heaving in anti-phase, y = +-A sin(1.04 t), over A:
+  trained on A = 0.1, 0.3, 0.4, 0.6, 0.7, 0.9; held out A = 0.5 (§6.4.4) and 0.8.
 
 Each run discards a transient, then records every sampling step (dt = 0.1 D/U) for ``duration`` D/U:
 the lateral line (``n_surface`` = 80 points on the downstream cylinder, the seed's mesh, absolute Pa)
-and the field on a fixed world grid around and behind the downstream cylinder (spacing 0.25 D):
-pressure relative to the free stream's static pressure (the lateral line's reference, near the inlet)
-[Pa] and velocity (u, v) [m/s]; points inside a body at that instant are NaN (a moving cylinder's swept
-band is dropped later, ``modes.field_mask``). Also recorded: t [D/U] and the downstream body's y [D].
+and the field on a fixed world grid around and behind the downstream cylinder (spacing 0.25 D; free
+x = 1..15, forced x = -1.5..12.5, y = -3..3): pressure relative to the free stream's static pressure
+(the lateral line's reference, near the inlet) [Pa] and velocity (u, v) [m/s]; points inside a body at
+that instant are NaN (a moving cylinder's swept band is dropped later, ``modes.field_mask``). Also
+recorded: t [s] and the downstream cylinder's y [m].
 
-Transient (why so long): the flow starts uniform with a small kick; the prism (or upstream cylinder)
-sheds within ~20 D/U, its wake reaches the downstream body, and the outflow has seen one flow-through
-(30 D/U) by ~40 D/U. The free cylinder's amplitude then settles as exp(-zeta w_n t) at the slowest
-(U* = 15: w_n = 2 pi / 15, 1/(zeta w_n) = 12 D/U), four time constants: 90 D/U in all for ``free``.
-The forced case has no spring to settle, only the wake: 50 D/U.
+Transient: the flow starts uniform (with a small kick behind the prism); the upstream body sheds within
+~20 D/U, its wake reaches the downstream cylinder, and by ~30 D/U the wake has crossed the grid and
+the outflow. The free cylinder's start-up oscillation then decays as exp(-zeta w_n t), slowest at
+U* = 15 (1 / (zeta w_n) = U* / (2 pi zeta) = 12 D/U): 70 D/U in all leaves > 3 e-folds (< 5 %) after
+the wake has settled. The forced case has no spring to settle, only the wake: 40 D/U.
+Recorded: 50 D/U per run (a DMD window of 30 D/U, the 20 D/U reconstruction of eq. 6.42 from it, and
+20 D/U of distinct window starts; ``flow.map.default_spec``).
 
-Recorded: ``free`` 90 D/U, ``forced`` 80 D/U (DMD windows of 30 D/U, the 20 D/U reconstruction of
-eq. 6.42 after a window, and room for distinct window starts, ``flow.map.default_spec``).
+Budget (cells_per_d 20, the 30 D x 15 D domain, 600 x 304 cells, compile=True, float32, one thread per
+run). Measured with ``--cost`` on this 2-core machine while it ran two other simulations (load 3.5):
+80 solver steps per D/U, 9.7 (free, U* = 9) and 10.6 (forced, A = 0.6) CPU s per D/U (15 and 11 s of
+wall time), field and lateral-line sampling included; compiling the kernels took 27 CPU s with
+torch.compile's disk cache warm (about 12 min of wall time cold, on the busy machine). Full dataset:
+9 free runs of 120 D/U + 8 forced runs of 90 D/U = 1800 D/U, at 10 s per D/U 5.0 core-hours: 2.5 h on
+2 cores (one sweep for both cases, longest runs first, so both cores stay busy), within the 3 h of
+issue 23 with room for the larger amplitudes' extra steps. The seed's 15 + 10 runs of 300-440 D/U on
+this grid would take about 30 h.
 
-Cost and budget (cells_per_d 20, the 30 D x 15 D domain, 600 x 304 cells, compile=True, one thread per
-run; measured with ``--cost``, see ``COST_NOTE``): the full dataset is 14 free runs of 180 D/U and 10
-forced runs of 130 D/U, 3820 D/U in all, chosen to regenerate in <= 3 h on 2 cores.
-
-Runs go through the sweep runner (one cached .npz per run under out/datasets/flow/<case>/, named by a
-hash of all that determines the run, not by the split; seeded; failures recorded and retried with
-``--retry-failed``; progress bar; ``--processes`` or ``--ray``). ``--small``: a coarse grid (6 cells per
-D), a small domain and short runs, for tests. The field data are not shipped (about 14 MB per run).
+Runs go through the sweep runner (one cached .npz per run under out/datasets/flow/, named
+<case>_<param>_<hash>.npz by a hash of all that determines the run, not by the split; seeded; failures
+recorded and retried with ``--retry-failed``; progress bar; ``--processes`` or ``--ray``). ``--small``:
+a coarse grid (6 cells per D), a small domain and runs of 5.5 D/U, for tests. The field data are not
+shipped (about 10 MB per run, compressed).
 
     python -m fish_sensing.flow.dataset [--case free|forced|both] [--small] [--processes 2 | --ray [ADDRESS]]
-    python -m fish_sensing.flow.dataset --cost [--cost-time 3]   # seconds per D/U here, and the total
+    python -m fish_sensing.flow.dataset --cost [--cost-time 3]   # s per D/U here, and the extrapolation
 """
 
 from __future__ import annotations
@@ -56,9 +63,6 @@ from fish_sensing.paths import data_path
 
 CASES = ("free", "forced")
 SCENARIOS = {"free": ("prism_cylinder", "U_star"), "forced": ("tandem_cylinders", "A")}
-
-#: What ``--cost`` measured for the full configuration (see the module docstring), for the record.
-COST_NOTE = "filled in by the measurement below"
 
 
 @dataclass(frozen=True)
@@ -243,7 +247,6 @@ def simulate(cfg: CaseConfig, param: float) -> FlowRun:
     g = model.flow.grid
     # the lateral line's reference point (fish_sim.scenarios: 3 cells inside the inlet, on the axis)
     sampler = FieldSampler(model.flow, cfg.grid.points() * D, (g.origin[0] + 3 * g.dx, 0.0))
-    y0 = model.kinematics().y
     t, surf, pres, vel, ys = [], [], [], [], []
     for i in range(int(round(cfg.duration * time_unit / dt)) + 1):
         if i:
@@ -254,7 +257,7 @@ def simulate(cfg: CaseConfig, param: float) -> FlowRun:
         surf.append(s.pressure)
         pres.append(p)
         vel.append(u)
-        ys.append(model.kinematics().y - y0 if cfg.case == "free" else model.kinematics().y)
+        ys.append(model.kinematics().y)  # the downstream cylinder rests at y = 0
     surf = np.asarray(surf)
     if not np.all(np.isfinite(surf)):
         raise FloatingPointError(f"{cfg.case} run {param}: lateral-line pressures are not finite")
@@ -288,9 +291,9 @@ def run_key(cfg: CaseConfig) -> dict:
 
 
 def run_path(cfg: CaseConfig, param: float) -> Path:
-    """Cache file of one run: ``<param>_<hash of run_key and param>.npz``."""
+    """Cache file of one run: ``<case>_<param>_<hash of run_key and param>.npz``."""
     text = json.dumps(run_key(cfg), sort_keys=True, default=str) + f"|{param:.6f}"
-    return data_path(cfg.cache_dir) / f"{param:.3f}_{hashlib.sha256(text.encode()).hexdigest()[:16]}.npz"
+    return data_path(cfg.cache_dir) / f"{cfg.case}_{param:.3f}_{hashlib.sha256(text.encode()).hexdigest()[:16]}.npz"
 
 
 def run_arrays(run: FlowRun) -> dict[str, np.ndarray]:
@@ -340,34 +343,47 @@ def _simulate_job(cfg: CaseConfig, param: float) -> dict[str, np.ndarray]:
     return run_arrays(simulate(cfg, param))
 
 
-def generate(
-    cfg: CaseConfig,
+def sweep(
+    cfgs,
     processes: int = 2,
     progress: bool = True,
     retry_failed: bool = False,
     executor: Executor | None = None,
-    stride: int = 1,
     cached_only: bool = False,
-) -> list[FlowRun]:
-    """All runs of a case (every ``stride``-th snapshot), simulated where not cached, by ascending parameter.
+) -> dict[str, list[Path]]:
+    """The runs of one or more cases in one sweep (so that two cores stay busy to the end): simulated
+    where not cached, longest runs first; {case: cache files by ascending parameter}.
 
-    executor: default a local pool of ``processes`` spawned workers (torch must not be forked). A failed
-    run is recorded with its diagnosis, left out, and tried again only with ``retry_failed``.
-    cached_only: simulate nothing (a run missing from the cache raises FileNotFoundError naming the command).
+    The cases must share a cache folder (the default, out/datasets/flow). executor: default a local pool
+    of ``processes`` spawned workers (torch must not be forked). A failed run is recorded with its
+    diagnosis, left out, and tried again only with ``retry_failed``. cached_only: simulate nothing (a run
+    missing from the cache raises FileNotFoundError naming the command).
     """
-    jobs = [Job(run_path(cfg, p).name, (cfg, p), {"param": p, "case": cfg.case}) for p in cfg.params]
+    cfgs = list(cfgs)
+    folders = {str(data_path(c.cache_dir)) for c in cfgs}
+    if len(folders) != 1:
+        raise ValueError(f"the cases of one sweep must share a cache folder, got {sorted(folders)}")
+    jobs = {c.case: [Job(run_path(c, p).name, (c, p), {"param": p, "case": c.case}) for p in c.params] for c in cfgs}
+    order = sorted((j for c in cfgs for j in jobs[c.case]), key=lambda j: -(j.args[0].transient + j.args[0].duration))
     result = run_sweep(
-        jobs, _simulate_job, data_path(cfg.cache_dir), executor=executor or LocalPool(max(1, processes), "spawn"),
-        retry_failed=retry_failed, progress=progress, desc=f"flow runs ({cfg.case})", compress=True, simulate=not cached_only,
+        order, _simulate_job, folders.pop(), executor=executor or LocalPool(max(1, processes), "spawn"),
+        retry_failed=retry_failed, progress=progress, desc=f"flow runs ({', '.join(jobs)})", compress=True,
+        simulate=not cached_only,
     )  # fmt: skip
     if result.failed:
         print(f"flow.dataset: runs failed and are left out: {list(result.failed)}", flush=True)
     if result.missing:
         raise FileNotFoundError(
-            f"{cfg.case}: {len(result.missing)} runs are not in the cache {data_path(cfg.cache_dir)} "
-            f"(python -m fish_sensing.flow.dataset --case {cfg.case} simulates them)"
+            f"{len(result.missing)} runs of {', '.join(jobs)} are not in the cache {result.cache_dir} "
+            f"(python -m fish_sensing.flow.dataset --case ... simulates them)"
         )
-    return [load_run(result.paths[j.name], stride) for j in jobs if j.name in result.paths]
+    return {case: [result.paths[j.name] for j in js if j.name in result.paths] for case, js in jobs.items()}
+
+
+def generate(cfg: CaseConfig, processes: int = 2, progress: bool = True, stride: int = 1, **kwargs) -> list[FlowRun]:
+    """All runs of a case (``sweep``), every ``stride``-th snapshot, by ascending parameter."""
+    paths = sweep([cfg], processes, progress, **kwargs)[cfg.case]
+    return [load_run(p, stride) for p in paths]
 
 
 # --- configurations ------------------------------------------------------------------------------
@@ -378,9 +394,15 @@ FULL_VALUES = (
     ("dtype", "float32"), ("n_surface", 80), ("dt", 0.1),
 )  # fmt: skip
 SMALL_VALUES = (
-    ("cells_per_d", 6), ("length", 14.0), ("width", 8.0), ("upstream", 3.0), ("compile", False),
-    ("dtype", "float32"), ("n_surface", 80), ("dt", 0.1),
-)  # fmt: skip
+    ("cells_per_d", 6),
+    ("length", 16.0),
+    ("width", 8.0),
+    ("upstream", 3.0),
+    ("compile", False),
+    ("dtype", "float32"),
+    ("n_surface", 80),
+    ("dt", 0.1),
+)  # fmt: skip  (96 x 48 cells: the multigrid coarsens it to 6 x 3, about 1 s per D/U eager)
 
 
 def full_config(case: str, cache_dir: str) -> CaseConfig:
@@ -388,20 +410,20 @@ def full_config(case: str, cache_dir: str) -> CaseConfig:
     if case == "free":
         return CaseConfig(
             "free",
-            train=(1.0, 2.0, 3.0, 5.0, 6.0, 7.0, 9.0, 10.0, 11.0, 13.0, 14.0),
-            test=(8.0, 12.0, 15.0),
-            transient=90.0,
-            duration=90.0,
+            train=(1.0, 3.0, 5.0, 7.0, 9.0, 11.0, 13.0),
+            test=(8.0, 15.0),
+            transient=70.0,
+            duration=50.0,
             grid=Grid.spaced(1.0, 15.0, -3.0, 3.0, 0.25),
             values=(("m_star", 10.0), ("zeta", 0.2), ("Re", 100.0), ("gap", 5.0), *FULL_VALUES),
             cache_dir=cache_dir,
         )
     return CaseConfig(
         "forced",
-        train=(0.1, 0.2, 0.3, 0.4, 0.6, 0.7, 0.9, 1.0),
+        train=(0.1, 0.3, 0.4, 0.6, 0.7, 0.9),
         test=(0.5, 0.8),
-        transient=50.0,
-        duration=80.0,
+        transient=40.0,
+        duration=50.0,
         grid=Grid.spaced(-1.5, 12.5, -3.0, 3.0, 0.25),
         values=(("omega", 1.04), ("Re", 100.0), ("gap", 2.5), *FULL_VALUES),
         cache_dir=cache_dir,
@@ -409,14 +431,14 @@ def full_config(case: str, cache_dir: str) -> CaseConfig:
 
 
 def small_config(case: str, cache_dir: str) -> CaseConfig:
-    """A tiny configuration for tests: 3 or 4 runs, 6 cells per D on a small domain, short, eager."""
+    """A tiny configuration for tests: 3 runs of 5.5 D/U each on 6 cells per D and a 16 D x 8 D domain, eager."""
     if case == "free":
         return CaseConfig(
             "free",
-            train=(4.0, 8.0),
-            test=(12.0,),
-            transient=6.0,
-            duration=12.0,
+            train=(6.0, 10.0),
+            test=(14.0,),
+            transient=0.5,
+            duration=5.0,
             grid=Grid.spaced(1.0, 9.0, -2.0, 2.0, 0.5),
             values=SMALL_VALUES,
             cache_dir=cache_dir,
@@ -425,8 +447,8 @@ def small_config(case: str, cache_dir: str) -> CaseConfig:
         "forced",
         train=(0.2, 0.6),
         test=(0.4,),
-        transient=4.0,
-        duration=12.0,
+        transient=0.5,
+        duration=5.0,
         grid=Grid.spaced(-1.5, 8.0, -2.0, 2.0, 0.5),
         values=SMALL_VALUES,
         cache_dir=cache_dir,
@@ -434,10 +456,10 @@ def small_config(case: str, cache_dir: str) -> CaseConfig:
 
 
 def config(case: str, small: bool = False, cache_dir: str | None = None) -> CaseConfig:
-    """The full (or small) configuration of a case; cache_dir defaults to out/datasets/flow/<case>[_small]."""
+    """The full (or small) configuration of a case; cache_dir defaults to out/datasets/flow[_small]."""
     if case not in CASES:
         raise ValueError(f"case must be one of {CASES}, got {case!r}")
-    root = cache_dir or f"out/datasets/flow/{case}{'_small' if small else ''}"
+    root = cache_dir or f"out/datasets/flow{'_small' if small else ''}"
     return small_config(case, root) if small else full_config(case, root)
 
 
@@ -499,7 +521,7 @@ def main(argv=None):
     ap.add_argument("--small", action="store_true", help="the coarse, short configuration of the tests")
     add_executor_arguments(ap)
     ap.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
-    ap.add_argument("--cache", default=None, help="cache directory (one case; default out/datasets/flow/<case>)")
+    ap.add_argument("--cache", default=None, help="cache directory (default out/datasets/flow[_small])")
     ap.add_argument("--cost", action="store_true", help="measure s per D/U of one run per case; simulate nothing")
     ap.add_argument("--cost-time", type=float, default=3.0, help="D/U stepped by --cost after the first steps")
     a = ap.parse_args(argv)
@@ -521,31 +543,19 @@ def main(argv=None):
         )
         return
     executor = executor_from_arguments(a, start_method="spawn")
+    cfgs = [config(case, a.small, a.cache) for case in cases]
+    t0 = time.time()
     try:
-        for case in cases:
-            cfg = config(case, a.small, a.cache)
-            t0 = time.time()
-            runs = generate(cfg, retry_failed=a.retry_failed, executor=executor)
-            print(
-                json.dumps(
-                    {
-                        "case": case,
-                        "runs": len(runs),
-                        "of": len(cfg.params),
-                        "snapshots": runs[0].n_snapshots if runs else 0,
-                        "points": int(runs[0].points.shape[0]) if runs else 0,
-                        "cache": str(data_path(cfg.cache_dir)),
-                        "seconds": round(time.time() - t0, 1),
-                    }
-                ),
-                flush=True,
-            )
+        paths = sweep(cfgs, retry_failed=a.retry_failed, executor=executor)
     finally:
         executor.close()
+    for cfg in cfgs:
+        print(json.dumps({"case": cfg.case, "runs": len(paths[cfg.case]), "of": len(cfg.params),
+                          "cache": str(data_path(cfg.cache_dir)), "seconds": round(time.time() - t0, 1)}))  # fmt: skip
 
 
 if __name__ == "__main__":
     main()
 
 
-__all__ = ["CASES", "CaseConfig", "FlowRun", "Grid", "config", "generate", "load_run", "replace", "simulate"]
+__all__ = ["CASES", "CaseConfig", "FlowRun", "Grid", "config", "generate", "load_run", "replace", "simulate", "sweep"]

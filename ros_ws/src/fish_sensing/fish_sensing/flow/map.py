@@ -117,14 +117,16 @@ class CaseSpec:
 
 
 def default_spec(case: str, small: bool = False) -> CaseSpec:
-    """The windows and splits of §6.4.4 on ``flow.dataset``'s runs (free 90 D/U, forced 80 D/U at 0.1 D/U)."""
+    """The windows and splits of §6.4.4 on ``flow.dataset``'s runs (50 D/U recorded at 0.1 D/U): m = 60 at
+    dt = 0.5 D/U (30 D/U), 41 window starts per training run (every start; 8 validate), the test windows
+    every start of the held-out runs whose 20 D/U horizon fits."""
     if case not in dataset.CASES:
         raise ValueError(f"case must be one of {dataset.CASES}, got {case!r}")
     if small:
         test = dataset.small_config(case, "").test
-        return CaseSpec(case, window=20, stride=2, rank=8, test_params=test, horizon=2.0, basis_rank=4)
+        return CaseSpec(case, window=12, stride=2, rank=6, test_params=test, horizon=2.0, basis_rank=4)
     test = dataset.full_config(case, "").test
-    return CaseSpec(case, window=60, stride=5, rank=20, test_params=test, windows_per_run=60, basis_rank=16)
+    return CaseSpec(case, window=60, stride=5, rank=20, test_params=test, basis_rank=16)
 
 
 # --- samples -------------------------------------------------------------------------------------
@@ -629,7 +631,7 @@ def main(argv=None):
     ap.add_argument("--case", choices=(*dataset.CASES, "both"), default="both")
     ap.add_argument("--small", action="store_true", help="the small dataset of the tests (simulated if missing)")
     ap.add_argument("--out", default=str(shipped_folder()))
-    ap.add_argument("--cache", default=None, help="dataset cache (one case; default out/datasets/flow/<case>)")
+    ap.add_argument("--cache", default=None, help="dataset cache (default out/datasets/flow[_small])")
     ap.add_argument("--simulate", action="store_true", help="simulate runs missing from the cache")
     ap.add_argument("--processes", type=int, default=2, help="with --simulate or --small")
     ap.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)

@@ -38,6 +38,7 @@ import numpy as np
 from fish_sensing import dmd
 
 ZERO_TOL = 1e-3  # [rad] a phase below this is "zero" (eq. 6.24)
+SURFACE_RTOL = 1e-6  # singular values of a surface window below this x the largest are float32 noise
 
 
 @dataclass(frozen=True)
@@ -131,9 +132,16 @@ def split_field(f: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray]:
 # --- decomposition and selection ------------------------------------------------------------------
 
 
-def surface_dmd(window: np.ndarray) -> dmd.DMDResult:
-    """Exact DMD of a surface window S (ks, m+1) (eqs. 6.18-6.22); amplitudes at its first snapshot."""
-    return dmd.exact_dmd(window)
+def surface_dmd(window: np.ndarray, rtol: float = SURFACE_RTOL) -> dmd.DMDResult:
+    """Exact DMD of a surface window S (ks, m+1) (eqs. 6.18-6.22); amplitudes at its first snapshot.
+
+    With ks > m (80 points, windows of 60 snapshots) K_s = X^+ has rank m; its nonzero spectrum and exact
+    modes (``dmd.exact_dmd_svd``, singular values of X below rtol x the largest dropped: the solver
+    computes in float32) replace the zero eigenvalues of arbitrary phase that eq. 6.19 would add.
+    """
+    if window.shape[0] <= window.shape[1] - 1:
+        return dmd.exact_dmd(window)
+    return dmd.exact_dmd_svd(window, rtol)
 
 
 def field_dmd(window: np.ndarray, rank: int) -> dmd.DMDResult:
