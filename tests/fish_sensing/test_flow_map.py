@@ -1,9 +1,11 @@
-"""The map of eq. 6.39 and the reconstruction of eq. 6.42 on the small free and forced datasets.
+"""The map of eq. 6.39 and the reconstruction of eq. 6.42 on the small free and forced viscous datasets.
 
 Training runs on tiny data with tiny hidden layers (the shipped map uses 500, 1000, 1500); what is
-asserted is behaviour: splits, early stopping, seeds, the stored model, and that a trained map
-reconstructs better than a map that knows nothing of the surface.
+asserted is behaviour: splits, early stopping, seeds, the stored model, the recomputed search ranges,
+and the reconstruction's bookkeeping (the small runs are too short for the accuracy of the full ones).
 """
+
+from dataclasses import asdict
 
 import numpy as np
 import pytest
@@ -17,11 +19,8 @@ TINY = flow_map.TrainConfig(max_epochs=150, hidden=(32, 32, 32), lr=1e-3, batch=
 
 
 @pytest.fixture(scope="module")
-def free_data(tmp_path_factory):
-    cfg = flow_dataset.config("free", small=True, cache_dir=str(tmp_path_factory.mktemp("flow") / "free"))
-    return flow_map.case_data(
-        flow_dataset.generate(cfg, processes=1, progress=False), flow_map.default_spec("free", True)
-    )
+def free_data(flow_small_data):
+    return flow_small_data["free"]
 
 
 @pytest.fixture(scope="module")
@@ -29,13 +28,13 @@ def trained(free_data):
     return flow_map.train_case(free_data, TINY)
 
 
-def test_splits_keep_the_test_run_out_and_windows_inside_the_runs(free_data):
+def test_splits_keep_the_test_runs_out_and_windows_inside_the_runs(free_data):
     spec = free_data.spec
-    test_i = free_data.run_index(spec.test_param)
+    test_i = {free_data.run_index(p) for p in spec.test_params}
     train, val = flow_map.split_starts(free_data, "train"), flow_map.split_starts(free_data, "val")
     for starts in (train, val):
-        assert starts and all(i != test_i for i, _ in starts)
-        assert all(spec.first_start <= b <= spec.last_start(free_data.runs[i].n_snapshots) for i, b in starts)
+        assert starts and all(i not in test_i for i, _ in starts)
+        assert all(0 <= b <= spec.last_start(free_data.runs[i].n_snapshots) for i, b in starts)
     # disjoint, drawn across the whole run (not an early block for training and a late one for validation)
     assert not set(train) & set(val)
     for i in {i for i, _ in train}:
@@ -43,11 +42,13 @@ def test_splits_keep_the_test_run_out_and_windows_inside_the_runs(free_data):
         assert bv and min(bt) < max(bv) and min(bv) < max(bt)
         assert len(bv) == pytest.approx(spec.val_fraction * (len(bt) + len(bv)), abs=1)
     test = flow_map.split_starts(free_data, "test")
-    assert {i for i, _ in test} == {test_i}
+    assert {i for i, _ in test} == test_i
     for i, b in test:
         sw, fw = free_data.windows(i, b)
-        assert sw.shape[1] == spec.window + spec.delays and fw.shape[1] == spec.window + 1
+        assert sw.shape == (80, spec.window + 1) and fw.shape == (3 * free_data.n_points, spec.window + 1)
     assert flow_map.split_starts(free_data, "train") == flow_map.split_starts(free_data, "train")
+    with pytest.raises(ValueError, match="window start"):
+        free_data.windows(0, spec.last_start(free_data.runs[0].n_snapshots) + 1)
 
 
 def test_training_early_stops_and_is_seeded(free_data, trained):
@@ -92,49 +93,69 @@ def test_stored_map_round_trips_in_float16_and_rejects_bad_features(free_data, t
         loaded.predict(np.full_like(x, np.nan))
 
 
-def test_reconstruction_is_no_worse_than_the_mean_answer_and_the_oracle_beats_it(free_data, trained, tmp_path):
+def test_reconstruction_scores_answers_and_figures(free_data, trained, tmp_path):
     fmap, _ = trained
     scores = flow_reconstruction.evaluate(free_data, fmap, stride=1)
-    assert scores.n_windows > 0 and scores.horizon_snapshots == flow_reconstruction.horizon_snapshots(free_data)
-    # a map that always answers the training mean of Y (zero coefficients) is the baseline
+    nq = flow_reconstruction.horizon_snapshots(free_data)
+    assert nq == round(free_data.spec.horizon / free_data.dt) and scores.horizon_snapshots == nq
+    assert scores.n_windows == len(flow_reconstruction.eval_starts(free_data, nq, 1)) > 0
+    assert set(scores.per_run) == {f"{p:g}" for p in free_data.spec.test_params}
+    for v in (scores.rel_l2_pressure, scores.rel_l2_velocity, scores.oracle_rel_l2_pressure):
+        assert np.isfinite(v) and v > 0
+    assert scores.oracle_rel_l2_velocity < 0.5  # the true modes reconstruct the field they came from
+    # a constant answer: the training mean of Y is what a map with a zero output layer says
     blind = flow_map.FlowMap(fmap.net, fmap.x_mean, fmap.x_std, fmap.y_mean, fmap.y_scale, fmap.basis * 0.0, fmap.meta)
-    base = flow_reconstruction.evaluate(free_data, blind, stride=1)
-    assert scores.rel_l2_velocity <= base.rel_l2_velocity * 1.05
-    # the true field modes (oracle) beat a map that knows nothing of the surface
-    assert scores.oracle_rel_l2_pressure < base.rel_l2_pressure
-    assert scores.oracle_rel_l2_pressure < 1.0
+    a = flow_reconstruction.evaluate(free_data, blind, stride=1)
+    b = flow_reconstruction.evaluate(free_data, fmap, stride=1, answer=fmap.y_mean)
+    assert a.rel_l2_pressure == pytest.approx(b.rel_l2_pressure, rel=1e-6)
+    per = flow_reconstruction.evaluate(free_data, fmap, stride=1, answer={p: fmap.y_mean for p in free_data.params})
+    assert per.rel_l2_velocity == pytest.approx(b.rel_l2_velocity, rel=1e-9)
     paths = flow_reconstruction.figures(free_data, fmap, tmp_path / "fig")
-    assert [p.name.split("_")[-1] for p in paths] == ["pressure.png", "u.png"] and all(p.stat().st_size for p in paths)
+    assert [p.name.split("_")[-1] for p in paths] == ["pressure.png", "u.png", "modes.png"]
+    assert all(p.stat().st_size for p in paths)
 
 
-def test_reconstructor_reads_absolute_pressures_and_refuses_bad_windows(free_data, trained):
+def test_reconstructor_reads_absolute_pressures_and_refuses_bad_windows(flow_small, free_data, trained):
     fmap, _ = trained
     rec = flow_reconstruction.Reconstructor(fmap)
-    run = free_data.runs[0]
-    window = run.surface[: rec.samples_needed]
-    f = rec.project(window, run.ambient, [0, rec.window])
+    cfg, _ = flow_small["free"]
+    raw = flow_dataset.generate(cfg, processes=1, progress=False, cached_only=True)[0]  # every 0.1 D/U
+    assert rec.samples_needed == rec.window * rec.stride + 1 and rec.sample_dt == pytest.approx(raw.dt)
+    window = raw.surface[: rec.samples_needed]
+    f = rec.project(window, raw.ambient, [0, rec.window])
+    # the same as from the DMD-interval matrices the map was trained on
+    sw, _ = free_data.windows(0, 0)
+    np.testing.assert_allclose(f, rec.project_window(sw, [0, rec.window]), rtol=1e-9, atol=1e-12)
     fields = rec.fields(f)
     assert fields.pressure.shape == (*rec.grid_shape, 2)
     assert np.isnan(fields.u).sum() == (~rec.mask).sum() * 2
     with pytest.raises(ValueError, match="surface window must be"):
-        rec.project(window[1:], run.ambient, [0])
+        rec.project(window[1:], raw.ambient, [0])
     bad = window.copy()
     bad[3, 2] = np.nan
     with pytest.raises(ValueError, match="non-finite"):
-        rec.project(bad, run.ambient, [0])
+        rec.project(bad, raw.ambient, [0])
 
 
-def test_forced_rule_recomputes_the_unforced_band_from_data(tmp_path):
-    cfg = flow_dataset.config("forced", small=True, cache_dir=str(tmp_path / "forced"))
-    data = flow_map.case_data(flow_dataset.generate(cfg, 1, False), flow_map.default_spec("forced", True))
-    rule = data.rule
+def test_search_ranges_are_recomputed_from_the_training_runs(flow_small_data):
+    free, forced = flow_small_data["free"], flow_small_data["forced"]
+    rule = free.rule
+    assert isinstance(rule, flow_modes.HarmonicRule) and rule.a == 3
+    ratios = [r for r in free.rule_values if r is not None]
+    assert ratios and rule.ratio >= 1.1
+    assert rule.ratio <= np.quantile(ratios, 0.1) and np.quantile(ratios, 0.9) <= rule.ratio_max
+    rule = forced.rule
     assert isinstance(rule, flow_modes.BandRule) and rule.a == 4
-    w = cfg.omega / cfg.sample_rate
-    assert rule.bands[0] == pytest.approx((w - 0.04, w + 0.04))
-    assert rule.bands[2] == pytest.approx((2 * w - 0.08, 2 * w + 0.08))
-    phases = [p for p in data.unforced_phases if p is not None]
+    w = 1.04 * forced.dt  # forcing phase per snapshot (omega in rad per D/U, D = U = 1)
+    hw = 0.04 * forced.dt
+    assert rule.bands[0] == pytest.approx((w - hw, w + hw))
+    assert rule.bands[2] == pytest.approx((2 * w - 2 * hw, 2 * w + 2 * hw))
+    phases = [p for p in forced.rule_values if p is not None]
     lo, hi = rule.bands[1]
     assert lo <= np.quantile(phases, 0.05) and np.quantile(phases, 0.95) <= hi
+    # the meta round trips the node relies on
+    assert flow_map.rule_from_meta(flow_map.rule_meta(rule)) == rule
+    assert flow_map.CaseSpec.from_meta(asdict(forced.spec)) == forced.spec
 
 
 def test_run_mean_targets_and_outlier_windows(free_data):
@@ -150,7 +171,9 @@ def test_run_mean_targets_and_outlier_windows(free_data):
     spec = free_data.spec
     assert spec.targets == "run_mean"
     with pytest.raises(ValueError, match="targets"):
-        flow_map.CaseSpec("free", window=16, rank=8, test_param=12.0, targets="nope")
+        flow_map.CaseSpec("free", window=16, stride=1, rank=8, test_params=(12.0,), targets="nope")
+    with pytest.raises(ValueError, match="held-out"):
+        flow_map.CaseSpec("free", window=16, stride=1, rank=8, test_params=())
 
 
 def test_field_weighting_measures_mode_errors_by_their_amplitude():

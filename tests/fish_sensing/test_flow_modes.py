@@ -7,6 +7,7 @@ mode), so the right answer is known exactly.
 import numpy as np
 import pytest
 
+from fish_sensing import dmd
 from fish_sensing.flow import modes as flow_modes
 
 
@@ -94,17 +95,29 @@ def test_projection_of_the_true_modes_reproduces_three_mode_data():
     np.testing.assert_allclose(rec_u, data[:, :50], atol=1e-6 * np.abs(data).max())
 
 
-def test_delay_embedding_is_causal_and_helps_few_sensors_find_the_frequency():
-    s = np.arange(12.0).reshape(2, 6)
-    h = flow_modes.delay_embed(s, 3)
-    assert h.shape == (6, 4)
-    np.testing.assert_array_equal(h[:, 0], [2, 8, 1, 7, 0, 6])  # newest first, column 0 at sample 2
-    with pytest.raises(ValueError, match="delays"):
-        flow_modes.delay_embed(s, 0)
-    # two sensors, three frequencies: exact DMD of 2 rows cannot hold the mean and two oscillations
-    data = synthetic(n=2, m=200)
-    emb = flow_modes.select(flow_modes.surface_dmd(flow_modes.delay_embed(data, 6)), flow_modes.HarmonicRule(), 190)
-    assert np.angle(emb.eigenvalues[1]) == pytest.approx(0.4, abs=1e-3)
+def test_surface_dmd_of_a_short_window_keeps_the_nonzero_spectrum_only():
+    # 80 surface points, 30 snapshots: K_s = Y X^+ has rank 29; the zero eigenvalues (arbitrary phases and
+    # null-vector modes) are not returned, and the labelled modes are the true ones
+    data = synthetic(n=80, m=30) + 1e-9 * np.random.default_rng(3).normal(size=(80, 30))
+    res = flow_modes.surface_dmd(data)
+    assert len(res.eigenvalues) == 5  # mean, two conjugate pairs; the 1e-9 noise is below the cut
+    ms = flow_modes.select(res, flow_modes.HarmonicRule(), window=29)
+    assert np.angle(ms.eigenvalues) == pytest.approx([0.0, 0.4, 0.8], abs=1e-6)
+    rec = flow_modes.project(ms.modes, ms.eigenvalues, ms.amplitudes, np.arange(30))
+    np.testing.assert_allclose(rec, data, atol=1e-6 * np.abs(data).max())
+    # with at least as many snapshots as points it is the chapter's exact DMD (eq. 6.18)
+    small = synthetic(n=6, m=40)
+    np.testing.assert_allclose(flow_modes.surface_dmd(small).operator, dmd.exact_dmd(small).operator)
+
+
+def test_the_second_harmonic_range_is_recomputed_from_the_ratios_found():
+    res = flow_modes.field_dmd(synthetic(w=0.35, w3=0.7, decay=0.5), rank=7)
+    assert flow_modes.harmonic_ratio(res, window=119) == pytest.approx(2.0, abs=1e-6)
+    lo, hi = flow_modes.recompute_band([1.98, 2.0, 2.02, 2.01, None], 0.1, (0.0, 1.0), (1.1, np.inf))
+    assert (lo, hi) == pytest.approx((1.88, 2.12))
+    rule = flow_modes.HarmonicRule(ratio=lo, ratio_max=hi)
+    assert np.angle(flow_modes.select(res, rule, 119).eigenvalues) == pytest.approx([0.0, 0.35, 0.7], abs=1e-6)
+    assert flow_modes.recompute_band([1.12], 0.1, (0.0, 1.0), (1.1, np.inf))[0] == 1.1
 
 
 def test_bad_inputs_are_refused_with_reasons():
