@@ -10,14 +10,13 @@ pytest.importorskip("rclpy")
 
 
 @pytest.fixture(scope="module")
-def small_model(tmp_path_factory):
-    root = tmp_path_factory.mktemp("flow_node")
-    cfg = flow_dataset.config("free", small=True, cache_dir=str(root / "free"))
-    data = flow_map.case_data(flow_dataset.generate(cfg, 1, False), flow_map.default_spec("free", True))
-    fmap, _ = flow_map.train_case(data, flow_map.TrainConfig(max_epochs=20, hidden=(16, 16, 16)))
-    path = root / "flow_free.pt"
+def small_model(flow_small, flow_small_data, tmp_path_factory):
+    """A tiny map trained on the small free dataset, and a run's raw lateral line (every 0.1 D/U)."""
+    fmap, _ = flow_map.train_case(flow_small_data["free"], flow_map.TrainConfig(max_epochs=20, hidden=(16, 16, 16)))
+    path = tmp_path_factory.mktemp("flow_node") / "flow_free.pt"
     fmap.save(path)
-    return path, data.runs[0]
+    cfg, _ = flow_small["free"]
+    return path, flow_dataset.generate(cfg, processes=1, progress=False, cached_only=True)[0]
 
 
 def _message(run, k, t, pressure=None):
@@ -74,7 +73,7 @@ def test_node_publishes_images_and_survives_bad_samples(ros, small_model):
 
     published = node.stats["published"]
     t = (need + 2) * run.dt
-    pub.publish(_message(run, 0, t, pressure=[np.nan] * 10))
+    pub.publish(_message(run, 0, t, pressure=[np.nan] * 80))
     pub.publish(_message(run, 0, t + run.dt, pressure=[1.0] * 3))
     assert ros.spin_until(lambda: node.stats["refused"] >= 2, 5.0)
     assert len(node.window) == 0  # the window restarted
