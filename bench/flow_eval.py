@@ -1,24 +1,28 @@
-"""Flow reconstruction from surface pressure modes (chapter 6, issue 10): the shipped maps on the test runs.
+"""Flow reconstruction from surface pressure modes (chapter 6, issue 23): the maps on the held-out viscous runs.
 
-For each case, the shipped map (fish_sensing/models/flow_<case>.pt) reconstructs the field of the
-test run (free: U* = 15, extrapolation; forced: A = 0.5, interpolation) from the lateral line alone,
-over 20 time units c / U from every 5th test window, and the mode oracle (the true labelled field
-modes of the same windows) does the same. Reported per case (keys ``free``, ``forced``):
-  rel_l2_pressure, rel_l2_velocity                 ||F - F~|| / ||F|| of the reconstruction [-]
+For each case, the map (fish_sensing/models/flow_<case>.pt, or ``--models DIR``) reconstructs the field of
+every held-out run (free: ``prism_cylinder`` at U* = 15, extrapolation, and U* = 8; forced:
+``tandem_cylinders`` at A = 0.5 and 0.8, interpolation) from the lateral line alone (80 points on the
+downstream cylinder), over 20 D/U from every 5th test window (eq. 6.42), and the mode oracle (the true
+labelled field modes of the same windows) does the same. Reported per case (keys ``free``, ``forced``):
+  rel_l2_pressure, rel_l2_velocity                 ||F - F~|| / ||F|| of the map's reconstruction [-]
   oracle_rel_l2_pressure, oracle_rel_l2_velocity   the same for the oracle [-]
-  within_bound                                     reconstruction <= 1.5 x oracle (forced), 2 x (free), both fields
-  mean_answer_rel_l2_*                             a map that always answers the training mean of Y
-  test_run_mean_rel_l2_*                           a map that always answers the test run's own mean Y
-                                                   (from the true field): the best any answer constant
-                                                   over a run can do, so what a map of the flow's
-                                                   regime could gain over the mean answer
-and figures like Figs. 6.9-6.12 under out/figures/flow/ (true vs reconstructed pressure and u at
-t0, t0 + 10, t0 + 20). The datasets are generated (and cached under out/datasets/flow/) if missing:
-unlike the wake and obstacle data, the field data of chapter 6 are not shipped (tens of MB per case),
-so on another machine they are simulated again and the chaotic runs differ in detail.
+  mean_answer_rel_l2_*                             an answer that is always the training mean of Y
+  test_run_mean_rel_l2_*                           each test run's own mean Y (from the true field): the
+                                                   best answer constant over a run
+  per_run                                          the map's and the oracle's errors per held-out run
+  bounds                                           issue 23's bounds, as booleans: ``oracle`` map <= 1.5 x
+                                                   oracle (forced), 2 x (free), both fields; ``mean_answer``
+                                                   map <= 0.8 x the training-mean answer, both fields
+  within_bound                                     both bounds hold
+and figures like Figs. 6.8-6.12 under out/figures/flow/: per held-out run the true and mapped pressure
+modes, and true against reconstructed pressure and u at t0, t0 + 10, t0 + 20 D/U.
+
+Data: the per-run cache of ``python -m fish_sensing.flow.dataset`` (out/datasets/flow/); the field data
+are not shipped. Nothing is simulated unless ``--simulate``; a run missing from the cache is named.
 Last line: one JSON object.
 
-Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/flow_eval.py [--case free|forced|both] [--models DIR]
+Run:  OMP_NUM_THREADS=1 .venv/bin/python bench/flow_eval.py [--case free|forced|both] [--models DIR] [--small]
 """
 
 from __future__ import annotations
@@ -40,66 +44,92 @@ from fish_sensing.flow import dataset as flow_dataset  # noqa: E402
 from fish_sensing.flow import map as flow_map  # noqa: E402
 from fish_sensing.flow import reconstruction as flow_reconstruction  # noqa: E402
 
-BOUND = {"free": 2.0, "forced": 1.5}
+ORACLE_BOUND = {"free": 2.0, "forced": 1.5}  # map <= k x oracle (issue 23)
+MEAN_BOUND = 0.8  # map <= 0.8 x the training-mean answer, both fields, both cases (issue 23)
 
 
-def test_run_mean(data, fmap) -> np.ndarray:
-    """Mean Y of the test run's windows (true field modes, the map's references and frame, outliers left out)."""
+def own_means(data, fmap) -> dict[float, np.ndarray]:
+    """Each held-out run's mean Y over its windows (true field modes, the map's references and frame,
+    outliers left out)."""
     spec = data.spec
-    wms = flow_map.raw_modes(data, flow_map.split_starts(data, "test"))
-    _, y = flow_map.features(wms, np.asarray(fmap.meta["s_ref"]), np.asarray(fmap.meta["f_ref"]), spec.aligned)
-    if spec.outlier_mad > 0:
-        y = y[flow_map.inliers(y, 3 * data.n_points, data.rule.a, spec.outlier_mad)]
-    return y.mean(axis=0)
+    s_ref, f_ref = np.asarray(fmap.meta["s_ref"]), np.asarray(fmap.meta["f_ref"])
+    out = {}
+    for p in spec.test_params:
+        i = data.run_index(p)
+        starts = [(j, b) for j, b in flow_map.split_starts(data, "test") if j == i]
+        _, y = flow_map.features(flow_map.raw_modes(data, starts), s_ref, f_ref, spec.aligned)
+        if spec.outlier_mad > 0:
+            y = y[flow_map.inliers(y, 3 * data.n_points, data.rule.a, spec.outlier_mad)]
+        out[p] = y.mean(axis=0)
+    return out
+
+
+def r4(v):
+    return round(v, 4) if isinstance(v, float) else v
+
+
+def evaluate_case(case: str, args) -> dict:
+    t0 = time.time()
+    path = flow_map.model_path(Path(args.models), case)
+    if not path.is_file():
+        raise SystemExit(f"no map {path}: train it with python -m fish_sensing.flow.map --case {case}")
+    fmap = flow_map.FlowMap.load(path)
+    spec = flow_map.CaseSpec.from_meta(fmap.meta["spec"])
+    cfg = flow_dataset.config(case, args.small, args.cache)
+    runs = flow_dataset.generate(cfg, args.processes, stride=spec.stride, cached_only=not args.simulate)
+    data = flow_map.case_data(runs, spec, mask=fmap.meta["mask"], rule=flow_map.rule_from_meta(fmap.meta["rule"]))
+    t1 = time.time()
+    s = flow_reconstruction.evaluate(data, fmap)
+    mean_answer = flow_reconstruction.evaluate(data, fmap, answer=fmap.y_mean)
+    own = flow_reconstruction.evaluate(data, fmap, answer=own_means(data, fmap))
+    figs = []
+    for p in spec.test_params:
+        figs += flow_reconstruction.figures(data, fmap, Path(args.figures), param=p)
+    k = ORACLE_BOUND[case]
+    bounds = {
+        "oracle": bool(
+            s.rel_l2_pressure <= k * s.oracle_rel_l2_pressure and s.rel_l2_velocity <= k * s.oracle_rel_l2_velocity
+        ),
+        "mean_answer": bool(
+            s.rel_l2_pressure <= MEAN_BOUND * mean_answer.rel_l2_pressure
+            and s.rel_l2_velocity <= MEAN_BOUND * mean_answer.rel_l2_velocity
+        ),
+    }
+    return {
+        **{k_: r4(v) for k_, v in s.as_dict().items() if k_ != "per_run"},
+        "mean_answer_rel_l2_pressure": r4(mean_answer.rel_l2_pressure),
+        "mean_answer_rel_l2_velocity": r4(mean_answer.rel_l2_velocity),
+        "test_run_mean_rel_l2_pressure": r4(own.rel_l2_pressure),
+        "test_run_mean_rel_l2_velocity": r4(own.rel_l2_velocity),
+        "per_run": {p: {k_: r4(v) for k_, v in d.items()} for p, d in s.per_run.items()},
+        "bound": k,
+        "mean_bound": MEAN_BOUND,
+        "bounds": bounds,
+        "within_bound": all(bounds.values()),
+        "test_params": list(spec.test_params),
+        "test_param": spec.test_params[-1] if case == "free" else spec.test_params[0],  # the seed's (15, 0.5)
+        "rule": fmap.meta["rule"],
+        "model_bytes": path.stat().st_size,
+        "data_seconds": round(t1 - t0, 1),
+        "eval_seconds": round(time.time() - t1, 1),
+        "figures": [str(p) for p in figs],
+    }
 
 
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", choices=(*flow_dataset.CASES, "both"), default="both")
     ap.add_argument("--models", default=str(flow_map.shipped_folder()))
-    ap.add_argument("--processes", type=int, default=2)
+    ap.add_argument("--small", action="store_true", help="the small dataset of the tests (maps trained on it)")
+    ap.add_argument("--cache", default=None, help="dataset cache (default out/datasets/flow[_small])")
+    ap.add_argument("--simulate", action="store_true", help="simulate runs missing from the cache (hours)")
+    ap.add_argument("--processes", type=int, default=2, help="with --simulate")
     ap.add_argument("--figures", default=str(ROOT / "out" / "figures" / "flow"))
     a = ap.parse_args(argv)
     torch.set_num_threads(1)
     out = {}
     for case in flow_dataset.CASES if a.case == "both" else (a.case,):
-        t0 = time.time()
-        fmap = flow_map.FlowMap.load(flow_map.model_path(Path(a.models), case))
-        cfg = flow_dataset.config(case, cache_dir=str(ROOT / "out" / "datasets" / "flow" / case))
-        runs = flow_dataset.generate(cfg, a.processes)
-        spec = flow_map.CaseSpec(**{k: tuple(v) if isinstance(v, list) else v for k, v in fmap.meta["spec"].items()})
-        data = flow_map.case_data(runs, spec, mask=fmap.meta["mask"], rule=flow_map.rule_from_meta(fmap.meta["rule"]))
-        t1 = time.time()
-        s = flow_reconstruction.evaluate(data, fmap)
-        # the map that always answers the training mean of Y (in the aligned phase frame): what the
-        # network adds beyond it is the difference
-        blind = flow_map.FlowMap(
-            fmap.net, fmap.x_mean, fmap.x_std, fmap.y_mean, fmap.y_scale, fmap.basis * 0, fmap.meta
-        )
-        mean_answer = flow_reconstruction.evaluate(data, blind)
-        own = flow_map.FlowMap(
-            fmap.net, fmap.x_mean, fmap.x_std, test_run_mean(data, fmap), fmap.y_scale, fmap.basis * 0, fmap.meta
-        )
-        own_mean = flow_reconstruction.evaluate(data, own)
-        figs = flow_reconstruction.figures(data, fmap, Path(a.figures))
-        ok = (
-            s.rel_l2_pressure <= BOUND[case] * s.oracle_rel_l2_pressure
-            and s.rel_l2_velocity <= BOUND[case] * s.oracle_rel_l2_velocity
-        )
-        out[case] = {
-            **{k: round(v, 4) if isinstance(v, float) else v for k, v in s.as_dict().items()},
-            "mean_answer_rel_l2_pressure": round(mean_answer.rel_l2_pressure, 4),
-            "mean_answer_rel_l2_velocity": round(mean_answer.rel_l2_velocity, 4),
-            "test_run_mean_rel_l2_pressure": round(own_mean.rel_l2_pressure, 4),
-            "test_run_mean_rel_l2_velocity": round(own_mean.rel_l2_velocity, 4),
-            "bound": BOUND[case],
-            "within_bound": bool(ok),
-            "test_param": spec.test_param,
-            "model_bytes": flow_map.model_path(Path(a.models), case).stat().st_size,
-            "data_seconds": round(t1 - t0, 1),
-            "eval_seconds": round(time.time() - t1, 1),
-            "figures": [str(p) for p in figs],
-        }
+        out[case] = evaluate_case(case, a)
         print(f"{case}: {json.dumps(out[case])}", flush=True)
     print(json.dumps(out))
     return out

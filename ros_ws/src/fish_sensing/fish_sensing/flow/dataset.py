@@ -11,8 +11,8 @@ lengths in D, times in D/U; D = U = rho = 1):
 
 Each run discards a transient, then records every sampling step (dt = 0.1 D/U) for ``duration`` D/U:
 the lateral line (``n_surface`` = 80 points on the downstream cylinder, the seed's mesh, absolute Pa)
-and the field on a fixed world grid around and behind the downstream cylinder (spacing 0.25 D; free
-x = 1..15, forced x = -1.5..12.5, y = -3..3): pressure relative to the free stream's static pressure
+and the field on a fixed world grid around and behind the downstream cylinder (43 x 19 points, spacing
+1/3 D; free x = 1..15, forced x = -1.5..12.5, y = -3..3: a map over it stays under 5 MB, ``flow.map``): pressure relative to the free stream's static pressure
 (the lateral line's reference, near the inlet) [Pa] and velocity (u, v) [m/s]; points inside a body at
 that instant are NaN (a moving cylinder's swept band is dropped later, ``modes.field_mask``). Also
 recorded: t [s] and the downstream cylinder's y [m].
@@ -39,7 +39,7 @@ Runs go through the sweep runner (one cached .npz per run under out/datasets/flo
 <case>_<param>_<hash>.npz by a hash of all that determines the run, not by the split; seeded; failures
 recorded and retried with ``--retry-failed``; progress bar; ``--processes`` or ``--ray``). ``--small``:
 a coarse grid (6 cells per D), a small domain and runs of 5.5 D/U, for tests. The field data are not
-shipped (about 10 MB per run, compressed).
+shipped (about 6 MB per run, compressed).
 
     python -m fish_sensing.flow.dataset [--case free|forced|both] [--small] [--processes 2 | --ray [ADDRESS]]
     python -m fish_sensing.flow.dataset --cost [--cost-time 3]   # s per D/U here, and the extrapolation
@@ -414,7 +414,7 @@ def full_config(case: str, cache_dir: str) -> CaseConfig:
             test=(8.0, 15.0),
             transient=70.0,
             duration=50.0,
-            grid=Grid.spaced(1.0, 15.0, -3.0, 3.0, 0.25),
+            grid=Grid.spaced(1.0, 15.0, -3.0, 3.0, 1.0 / 3.0),
             values=(("m_star", 10.0), ("zeta", 0.2), ("Re", 100.0), ("gap", 5.0), *FULL_VALUES),
             cache_dir=cache_dir,
         )
@@ -424,7 +424,7 @@ def full_config(case: str, cache_dir: str) -> CaseConfig:
         test=(0.5, 0.8),
         transient=40.0,
         duration=50.0,
-        grid=Grid.spaced(-1.5, 12.5, -3.0, 3.0, 0.25),
+        grid=Grid.spaced(-1.5, 12.5, -3.0, 3.0, 1.0 / 3.0),
         values=(("omega", 1.04), ("Re", 100.0), ("gap", 2.5), *FULL_VALUES),
         cache_dir=cache_dir,
     )

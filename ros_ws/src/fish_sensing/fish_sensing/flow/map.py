@@ -22,7 +22,9 @@ Reduced output basis. Y has (2a - 1)(3 P + 1) entries, tens of thousands for the
 1500-wide output layer over it alone would exceed the 5 MB of a shipped model. So the network predicts
 the coefficients of Y in a POD basis of the training targets: Y is centred, the entries of mode i
 weighted by the RMS of its amplitude (so that the loss measures the error of the reconstructed field
-psi_i alpha_i, ``fit_output_basis``), and projected on the leading ``basis_rank`` principal directions.
+psi_i alpha_i, ``fit_output_basis``), and projected on the leading ``basis_rank`` principal directions
+(at most the number of training runs with run-mean targets). With 80 surface points, the 43 x 19 field
+grid and a = 4, the forced map is about 4.9 MB.
 The weights are stored in float16; the scores in the manifest are those of the stored (rounded) model.
 
 Amplitude alignment (``CaseSpec.aligned``). After eqs. 6.31-6.32 the amplitudes of the oscillating modes
@@ -124,9 +126,9 @@ def default_spec(case: str, small: bool = False) -> CaseSpec:
         raise ValueError(f"case must be one of {dataset.CASES}, got {case!r}")
     if small:
         test = dataset.small_config(case, "").test
-        return CaseSpec(case, window=12, stride=2, rank=6, test_params=test, horizon=2.0, basis_rank=4)
+        return CaseSpec(case, window=12, stride=2, rank=10, test_params=test, horizon=2.0, basis_rank=4)
     test = dataset.full_config(case, "").test
-    return CaseSpec(case, window=60, stride=5, rank=20, test_params=test, basis_rank=16)
+    return CaseSpec(case, window=60, stride=5, rank=20, test_params=test, basis_rank=8)
 
 
 # --- samples -------------------------------------------------------------------------------------
@@ -605,7 +607,9 @@ def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tu
         "train_params": [p for p in data.params if not spec.is_test(p)],
         "rule_values": [v for v in data.rule_values if v is not None],
     }
-    fmap, info = train_map(x_t, y_t, x_v, y_v, n_field, a, spec.basis_rank, cfg, meta, log)
+    # run-mean targets span at most (training runs - 1) directions about their mean: a wider basis holds noise
+    rank = min(spec.basis_rank, len(np.unique(run_t))) if spec.targets == "run_mean" else spec.basis_rank
+    fmap, info = train_map(x_t, y_t, x_v, y_v, n_field, a, rank, cfg, meta, log)
     info.update(
         n_train=len(x_t),
         n_val=len(x_v),
