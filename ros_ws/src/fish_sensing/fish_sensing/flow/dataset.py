@@ -39,7 +39,7 @@ Runs go through the sweep runner (one cached .npz per run under out/datasets/flo
 <case>_<param>_<hash>.npz by a hash of all that determines the run, not by the split; seeded; failures
 recorded and retried with ``--retry-failed``; progress bar; ``--processes`` or ``--ray``). ``--small``:
 a coarse grid (6 cells per D), a small domain and runs of 5.5 D/U, for tests. The field data are not
-shipped (about 6 MB per run, compressed).
+shipped (about 5 MB per run).
 
     python -m fish_sensing.flow.dataset [--case free|forced|both] [--small] [--processes 2 | --ray [ADDRESS]]
     python -m fish_sensing.flow.dataset --cost [--cost-time 3]   # s per D/U here, and the extrapolation
