@@ -31,6 +31,8 @@ def test_small_runs_hold_the_lateral_line_and_the_field_and_are_cached(case, flo
     d = np.min([np.linalg.norm(run.points[None] - c[:, None], axis=2) for c in centres], axis=0)
     assert np.all(np.isnan(run.pressure[d < 0.5 - 1e-6])) and np.all(np.isnan(run.velocity[d < 0.5 - 1e-6]))
     assert np.all(np.isfinite(run.pressure[d > 0.5 + 1e-6])) and (d < 0.5 - 1e-6).any()
+    settled = dataset.settling(dataset.run_path(cfg, cfg.params[-1]))
+    assert set(settled) == {"y_amplitude", "surface_rms"} and min(settled["surface_rms"]) > 0
     # a second call reads the cache, simulating nothing
     path = dataset.run_path(cfg, cfg.params[0])
     stamp = path.stat().st_mtime_ns

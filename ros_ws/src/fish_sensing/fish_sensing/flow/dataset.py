@@ -515,6 +515,23 @@ def measure_cost(cfg: CaseConfig, param: float, time_units: float = 3.0) -> dict
     }
 
 
+def settling(path: Path) -> dict:
+    """How settled a cached run is: the downstream cylinder's amplitude (half its peak-to-peak y) [D] and the
+    lateral line's RMS about its mean [Pa] over the first and the second half of the record; a settled
+    run has the two halves alike."""
+    with np.load(path, allow_pickle=False) as z:
+        y, s = z["extra_y"] / float(z["D"]), z["surface"]
+    h = len(y) // 2
+
+    def rms(a):
+        return float(np.sqrt(np.mean((a - a.mean(axis=0)) ** 2)))
+
+    return {
+        "y_amplitude": [round(0.5 * float(np.ptp(y[:h])), 4), round(0.5 * float(np.ptp(y[h:])), 4)],
+        "surface_rms": [round(rms(s[:h]), 4), round(rms(s[h:]), 4)],
+    }
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--case", choices=(*CASES, "both"), default="both")
@@ -550,8 +567,10 @@ def main(argv=None):
     finally:
         executor.close()
     for cfg in cfgs:
+        settled = {p.name.split("_")[1]: settling(p) for p in paths[cfg.case]}
         print(json.dumps({"case": cfg.case, "runs": len(paths[cfg.case]), "of": len(cfg.params),
-                          "cache": str(data_path(cfg.cache_dir)), "seconds": round(time.time() - t0, 1)}))  # fmt: skip
+                          "cache": str(data_path(cfg.cache_dir)), "seconds": round(time.time() - t0, 1),
+                          "settling": settled}))  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -446,8 +446,9 @@ def fit_output_basis(y: np.ndarray, n: int, a: int, rank: int, weighting: str = 
 def inliers(y: np.ndarray, n: int, a: int, k: float, y_ref: np.ndarray | None = None) -> np.ndarray:
     """(W,) bool: windows whose RMS of field-weighted, centred Y is <= median + k MAD over y_ref (default y).
 
-    A DMD fit now and then returns a mode amplitude tens of times the usual (one free window has
-    |alpha_2| = 257 against a median of 4); such a window would be the first POD direction alone.
+    A DMD fit now and then returns a mode amplitude tens of times the usual (on the panel-method flows of
+    issue 10 one window had |alpha_2| = 257 against a median of 4); such a window would be the first POD
+    direction alone.
     """
     y_ref = y if y_ref is None else y_ref
     mean, scale, _, _ = fit_output_basis(y_ref, n, a, 1, "field")
