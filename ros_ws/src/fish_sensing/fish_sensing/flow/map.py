@@ -174,12 +174,6 @@ class CaseData:
         return self.surface[i][:, b : b + m + 1], self.fields[i][:, b : b + m + 1]
 
 
-def load_runs(case: str, spec: CaseSpec, small: bool = False, cache_dir: str | None = None, **generate) -> list:
-    """The runs of ``flow.dataset.config(case, small, cache_dir)`` at the DMD interval (``spec.stride``)."""
-    cfg = dataset.config(case, small, cache_dir)
-    return dataset.generate(cfg, stride=spec.stride, **generate)
-
-
 def case_data(runs, spec: CaseSpec, mask: np.ndarray | None = None, rule=None) -> CaseData:
     """Matrices of the runs (at the DMD interval); the case's selection rule, recomputed from the training
     runs unless given (§6.4.1)."""
