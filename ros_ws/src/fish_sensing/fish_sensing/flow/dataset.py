@@ -12,10 +12,10 @@ lengths in D, times in D/U; D = U = rho = 1):
 Each run discards a transient, then records every sampling step (dt = 0.1 D/U) for ``duration`` D/U:
 the lateral line (``n_surface`` = 80 points on the downstream cylinder, the seed's mesh, absolute Pa)
 and the field on a fixed world grid around and behind the downstream cylinder (43 x 19 points, spacing
-1/3 D; free x = 1..15, forced x = -1.5..12.5, y = -3..3: a map over it stays under 5 MB, ``flow.map``): pressure relative to the free stream's static pressure
-(the lateral line's reference, near the inlet) [Pa] and velocity (u, v) [m/s]; points inside a body at
-that instant are NaN (a moving cylinder's swept band is dropped later, ``modes.field_mask``). Also
-recorded: t [s] and the downstream cylinder's y [m].
+1/3 D; free x = 1..15, forced x = -1.5..12.5, y = -3..3; a map over it stays under 5 MB, ``flow.map``):
+pressure relative to the free stream's static pressure (the lateral line's reference, near the inlet)
+[Pa] and velocity (u, v) [m/s]; points inside a body at that instant are NaN (a moving cylinder's swept
+band is dropped later, ``modes.field_mask``). Also recorded: t [s] and the downstream cylinder's y [m].
 
 Transient: the flow starts uniform (with a small kick behind the prism); the upstream body sheds within
 ~20 D/U, its wake reaches the downstream cylinder, and by ~30 D/U the wake has crossed the grid and
@@ -33,7 +33,7 @@ torch.compile's disk cache warm (about 12 min of wall time cold, on the busy mac
 9 free runs of 120 D/U + 8 forced runs of 90 D/U = 1800 D/U, at 10 s per D/U 5.0 core-hours: 2.5 h on
 2 cores (one sweep for both cases, longest runs first, so both cores stay busy), within the 3 h of
 issue 23 with room for the larger amplitudes' extra steps. The seed's 15 + 10 runs of 300-440 D/U on
-this grid would take about 30 h.
+this grid would take about 28 core-hours (14 h on 2 cores).
 
 Runs go through the sweep runner (one cached .npz per run under out/datasets/flow/, named
 <case>_<param>_<hash>.npz by a hash of all that determines the run, not by the split; seeded; failures

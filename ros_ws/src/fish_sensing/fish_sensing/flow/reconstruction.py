@@ -272,6 +272,7 @@ def figures(data, fmap, folder: Path, param: float | None = None) -> list[Path]:
                 grid.reshape(rec.grid_shape), origin="lower", extent=ext, cmap="RdBu_r", vmin=-hi, vmax=hi
             )
             axes[k, col].set_title(f"{what} pressure mode {k + 1} (real part)", fontsize=9)
+    fig.suptitle(f"{data.spec.case}, {'U*' if data.spec.case == 'free' else 'A'} = {run.param:g}: labelled field modes")
     path = folder / f"{label}_modes.png"
     fig.savefig(path, dpi=90)
     plt.close(fig)

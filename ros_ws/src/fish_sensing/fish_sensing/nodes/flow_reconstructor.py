@@ -113,7 +113,7 @@ class FlowReconstructorNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.get_logger().info(
             f"flow map {path}: {self.rec.n_sensors} sensors, window {self.rec.samples_needed} samples at "
-            f"{1.0 / self.rec.sample_dt:g} Hz (every {self.rec.stride}th a DMD snapshot), grid {self.rec.grid_shape}"
+            f"{1.0 / self.rec.sample_dt:g} Hz (a DMD snapshot every {self.rec.stride}), grid {self.rec.grid_shape}"
         )
 
     def _on_set_parameters(self, params) -> SetParametersResult:
