@@ -135,7 +135,7 @@ def split_field(f: np.ndarray, n_points: int) -> tuple[np.ndarray, np.ndarray]:
 def surface_dmd(window: np.ndarray, rtol: float = SURFACE_RTOL) -> dmd.DMDResult:
     """Exact DMD of a surface window S (ks, m+1) (eqs. 6.18-6.22); amplitudes at its first snapshot.
 
-    With ks > m (80 points, windows of 60 snapshots) K_s = X^+ has rank m; its nonzero spectrum and exact
+    With ks > m (80 points, windows of 60 snapshots) K_s = X' X^+ has rank m; its nonzero spectrum and exact
     modes (``dmd.exact_dmd_svd``, singular values of X below rtol x the largest dropped: the solver
     computes in float32) replace the zero eigenvalues of arbitrary phase that eq. 6.19 would add.
     """
