@@ -17,6 +17,9 @@ equation (motion.py), which turns the partitioned iteration's contraction factor
 explicit coupling, unstable for mass ratios below about one) into |m_a - m_a,true| / (m + m_a): stable at
 m* = 1 and for the unit-density foil of §5.2.
 
+Each body's load (after the step, and for the coupling after each fluid stage) is the momentum balance of
+a box of fluid around it (control_volume.py).
+
 Units are SI; pressure is in Pa relative to the domain's mean (the Neumann problem fixes no level).
 A step that produces a non-finite field, a blow-up, or a Poisson solve that does not converge raises
 :class:`SimulationDiverged` with what and when.
