@@ -191,6 +191,10 @@ def figures(arrays):
             t, cd, cl = arrays[k]
             ax.plot(t, cd, label="Cd")
             ax.plot(t, cl, label="Cl")
+            late = np.asarray(t) > 0.1 * t[-1]  # the impulsive start's spike would flatten the rest
+            lo = min(np.min(cd[late]), np.min(cl[late]))
+            hi = max(np.max(cd[late]), np.max(cl[late]))
+            ax.set_ylim(lo - 0.1 * (hi - lo) - 0.05, hi + 0.1 * (hi - lo) + 0.05)
             ax.set_title(k)
             ax.set_xlabel("t [s]")
             ax.legend(loc="upper right")
