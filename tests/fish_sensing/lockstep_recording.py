@@ -35,3 +35,21 @@ def record_lockstep(ros, folder, scenario: str, values: dict, topic: str, per_pe
     ros.executor.remove_node(rec)
     ros.nodes.remove(rec)
     rec.destroy_node()  # closes the bag
+
+
+def replay(ros, bag):
+    """A player node publishing ``bag`` at 10 times its message rate once a subscriber is there (no /clock)."""
+    from fish_bringup.nodes.player import PlayerNode
+
+    return ros.add(
+        PlayerNode(
+            context=ros.context,
+            parameter_overrides=[
+                Parameter("bag", value=str(bag)),
+                Parameter("start_delay", value=0.0),
+                Parameter("rate", value=10.0),
+                Parameter("wait_for_subscribers", value=True),
+                Parameter("publish_clock", value=False),
+            ],
+        )
+    )

@@ -15,7 +15,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("fish_msgs.msg")
 
-from lockstep_recording import record_lockstep  # noqa: E402
+from lockstep_recording import record_lockstep, replay  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
@@ -30,7 +30,6 @@ PERIODS = 36  # control periods of 0.1 s: one lateral-line sample each
 def test_recorded_prism_cylinder_bag_replays_to_the_offline_reconstruction(ros, tmp_path, flow_small_data):
     from sensor_msgs.msg import Image
 
-    from fish_bringup.nodes.player import PlayerNode
     from fish_bringup.reader import read_messages
     from fish_sensing.nodes.flow_reconstructor import FlowReconstructorNode
 
@@ -61,18 +60,7 @@ def test_recorded_prism_cylinder_bag_replays_to_the_offline_reconstruction(ros, 
     probe = ros.node("probe")
     for f in got:
         probe.create_subscription(Image, f"/fish/flow/{f}_image", got[f].append, 100)
-    player = ros.add(
-        PlayerNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("bag", value=str(bag)),
-                Parameter("start_delay", value=0.0),
-                Parameter("rate", value=10.0),
-                Parameter("wait_for_subscribers", value=True),
-                Parameter("publish_clock", value=False),
-            ],
-        )
-    )
+    player = replay(ros, bag)
     assert ros.spin_until(lambda: player.done and node.stats["received"] == len(msgs), 60.0)
     ros.spin_until(lambda: False, 0.3)
     assert node.stats["refused"] == 0 and node.stats["failed"] == 0

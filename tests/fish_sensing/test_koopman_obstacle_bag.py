@@ -14,7 +14,7 @@ import pytest
 rclpy = pytest.importorskip("rclpy")
 pytest.importorskip("fish_msgs.msg")
 
-from lockstep_recording import record_lockstep  # noqa: E402
+from lockstep_recording import record_lockstep, replay  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
@@ -25,7 +25,6 @@ PERIODS = 50  # control periods of 0.1 s: 5 s of simulated time, 200 lateral-lin
 
 
 def test_recorded_obstacle_bag_replays_to_the_offline_estimates(ros, tmp_path):
-    from fish_bringup.nodes.player import PlayerNode
     from fish_bringup.reader import read_messages
     from fish_sensing.nodes.koopman_localizer import KoopmanLocalizerNode
 
@@ -40,18 +39,7 @@ def test_recorded_obstacle_bag_replays_to_the_offline_estimates(ros, tmp_path):
     node = ros.add(KoopmanLocalizerNode(context=ros.context, parameter_overrides=[Parameter("rate", value=4.0)]))
     got = []
     ros.node("probe").create_subscription(ObstacleEstimate, "/fish/obstacle", got.append, 100)
-    player = ros.add(
-        PlayerNode(
-            context=ros.context,
-            parameter_overrides=[
-                Parameter("bag", value=str(bag)),
-                Parameter("start_delay", value=0.0),
-                Parameter("rate", value=10.0),
-                Parameter("wait_for_subscribers", value=True),
-                Parameter("publish_clock", value=False),
-            ],
-        )
-    )
+    player = replay(ros, bag)
     assert ros.spin_until(lambda: player.done and node.stats["received"] == len(msgs), 60.0)
     ros.spin_until(lambda: False, 0.2)
     assert node.stats["refused"] == 0 and node.localizer.restarts == 0
