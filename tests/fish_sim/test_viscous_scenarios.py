@@ -81,6 +81,13 @@ def test_spring_cylinder_moves_across_the_stream(prism):
     assert abs(j.positions[0]) < 0.5  # a start-up, far from the seed's Ymax/D = 0.59
 
 
+def test_spring_cylinder_released_off_its_rest_position_swings_back():
+    m = build("prism_cylinder", y0=0.5)
+    assert m.joints().positions[0] == pytest.approx(0.5)  # D = 1 m: released 0.5 D up, at rest
+    run(m, 10)  # 1 s, a ninth of the spring's period at U* = 9
+    assert 0.0 < m.joints().positions[0] < 0.5
+
+
 def test_tandem_cylinders_heave_in_anti_phase():
     m = run(build("tandem_cylinders", A=0.5), 20)
     j = m.joints()

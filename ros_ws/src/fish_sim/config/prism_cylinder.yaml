@@ -12,6 +12,7 @@
       zeta: 0.2              # damping ratio
       Re: 100.0              # U D / nu
       gap: 5.0               # S/D, centre to centre
+      y0: 0.0                # release offset of the cylinder across the stream [D], from rest
       D: 1.0                 # [m]
       speed: 1.0             # U [m/s]
       density: 1.0           # [kg/m^3]

@@ -468,7 +468,7 @@ def _build_prism_cylinder(v, seed):
 
     D, U = v["D"], v["speed"]
     spring = TransverseSpring.reduced(v["m_star"], v["zeta"], v["U_star"], D, U, v["density"],
-                                      pose=(v["gap"] * D, 0.0, 0.0))
+                                      pose=(v["gap"] * D, 0.0, 0.0), y0=v["y0"] * D)
     bodies = [Body(Rectangle(D, D), Fixed((0.0, 0.0, 0.0)), "prism"), Body(Circle(0.5 * D), spring, "cylinder")]
     names = ("U_star", "m_star", "zeta", "Re", "gap", "D", "speed", "density")
     fn = U / (v["U_star"] * D)
@@ -489,6 +489,8 @@ register(
             ParamSpec("zeta", 0.2, "damping ratio zeta = c / (2 sqrt(k m))", 0.0, 2.0),
             ParamSpec("Re", 100.0, "Reynolds number U D / nu", 1.0, 1000.0),
             ParamSpec("gap", 5.0, "centre-to-centre gap S/D, prism to cylinder", 1.5, 50.0),
+            ParamSpec("y0", 0.0, "the cylinder's release offset across the stream [D] (a large one probes for a "
+                      "second response branch)", -2.0, 2.0),
             ParamSpec("D", 1.0, "prism side and cylinder diameter D [m]", 1e-3, 100.0),
             ParamSpec("speed", 1.0, "free stream U [m/s]", 1e-3, 100.0),
             ParamSpec("density", 1.0, "fluid density [kg/m^3]", 1e-3, 1e4),

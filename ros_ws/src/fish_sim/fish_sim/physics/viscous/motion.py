@@ -198,8 +198,9 @@ class TransverseSpring(_Oscillator):
 
     @classmethod
     def reduced(cls, mass_ratio: float, damping_ratio: float, reduced_velocity: float, diameter: float,
-                speed: float, density: float = 1000.0, pose=(0.0, 0.0, 0.0)) -> TransverseSpring:
-        """From m* = m / (ρ π D²/4), ζ = c / (2 √(k m)) and U* = U / (f_n D), f_n = √(k/m) / 2π (§6.2.1)."""
+                speed: float, density: float = 1000.0, pose=(0.0, 0.0, 0.0), y0: float = 0.0) -> TransverseSpring:
+        """From m* = m / (ρ π D²/4), ζ = c / (2 √(k m)) and U* = U / (f_n D), f_n = √(k/m) / 2π (§6.2.1);
+        released from rest at y0 [m] off its rest position."""
         for name, v in (("mass_ratio", mass_ratio), ("reduced_velocity", reduced_velocity), ("diameter", diameter),
                         ("speed", speed), ("density", density)):
             if not (math.isfinite(v) and v > 0):
@@ -210,7 +211,7 @@ class TransverseSpring(_Oscillator):
         m = mass_ratio * m_d
         fn = speed / (reduced_velocity * diameter)
         k = m * (2 * math.pi * fn) ** 2
-        return cls(m, k, 2.0 * damping_ratio * math.sqrt(k * m), pose, added_mass=m_d)
+        return cls(m, k, 2.0 * damping_ratio * math.sqrt(k * m), pose, added_mass=m_d, y0=y0)
 
     def generalised(self, load):
         return load.fy
