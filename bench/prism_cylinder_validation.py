@@ -49,6 +49,8 @@ def jobs(args):
     for u in args.u_star:
         values = {"U_star": float(u), "cells_per_d": args.cells_per_d, "length": args.length, "width": args.width,
                   "upstream": args.upstream, "compile": not args.eager, "n_surface": 8}
+        # the scenario's defaults stay out of the cache key, so the runs cached before these options stay valid
+        values.update({k: v for k, v, default in (("zeta", args.zeta, 0.2), ("y0", args.y0, 0.0)) if v != default})
         key = json.dumps({**values, "duration": args.duration}, sort_keys=True)
         digest = hashlib.sha256(key.encode()).hexdigest()[:10]
         out.append(Job(f"prism_cylinder_U{u:g}_{digest}.npz", (values, args.duration), {"values": values}))
@@ -88,6 +90,8 @@ def main():
     ap.add_argument("--duration", type=float, default=200.0, help="simulated time per run [D/U]")
     ap.add_argument("--window", type=float, default=60.0, help="settled end of each run that is summarised [D/U]")
     ap.add_argument("--cells-per-d", type=int, default=20)
+    ap.add_argument("--zeta", type=float, default=0.2, help="damping ratio (Fig. 6.4b: 0.2)")
+    ap.add_argument("--y0", type=float, default=0.0, help="release offset of the cylinder [D]")
     ap.add_argument("--length", type=float, default=30.0, help="domain length [D] (the seed's 60)")
     ap.add_argument("--width", type=float, default=15.0, help="domain width [D] (the seed's 30)")
     ap.add_argument("--upstream", type=float, default=10.0, help="inlet upstream of the prism [D] (the seed's 20)")
