@@ -437,6 +437,19 @@ def _lateral_line_params(n: int) -> tuple[ParamSpec, ...]:
     )
 
 
+def _cylinder_stream_params(diameter: str) -> tuple[ParamSpec, ...]:
+    """What the cylinder scenarios share: D (described by ``diameter``), U, density, the 30 x 15 D channel,
+    the 80-point lateral line and the 0.1 D/U sampling step."""
+    return (
+        ParamSpec("D", 1.0, diameter, 1e-3, 100.0),
+        ParamSpec("speed", 1.0, "free stream U [m/s]", 1e-3, 100.0),
+        ParamSpec("density", 1.0, "fluid density [kg/m^3]", 1e-3, 1e4),
+        *_stream_params(30.0, 15.0, 10.0, "D"),
+        *_lateral_line_params(80),
+        ParamSpec("dt", 0.1, "sampling step [s] (several solver steps; 0.1 D/U at the defaults)", 1e-3, 10.0),
+    )
+
+
 def _cylinder_flow(v, seed, bodies, kick, truth, joints, name):
     """A stream of U = ``speed`` past ``bodies`` (the last one senses), lengths in diameters D."""
     from fish_sim.physics.viscous import FluidParams, ViscousFlow
@@ -491,12 +504,7 @@ register(
             ParamSpec("gap", 5.0, "centre-to-centre gap S/D, prism to cylinder", 1.5, 50.0),
             ParamSpec("y0", 0.0, "the cylinder's release offset across the stream [D] (a large one probes for a "
                       "second response branch)", -2.0, 2.0),
-            ParamSpec("D", 1.0, "prism side and cylinder diameter D [m]", 1e-3, 100.0),
-            ParamSpec("speed", 1.0, "free stream U [m/s]", 1e-3, 100.0),
-            ParamSpec("density", 1.0, "fluid density [kg/m^3]", 1e-3, 1e4),
-            *_stream_params(30.0, 15.0, 10.0, "D"),
-            *_lateral_line_params(80),
-            ParamSpec("dt", 0.1, "sampling step [s] (several solver steps; 0.1 D/U at the defaults)", 1e-3, 10.0),
+            *_cylinder_stream_params("prism side and cylinder diameter D [m]"),
         ),
         build=_build_prism_cylinder,
         rates=_rates(10.0, lateral_line=True),
@@ -533,12 +541,7 @@ register(
                       "U = 1 m/s)", 0.01, 10.0),
             ParamSpec("gap", 2.5, "centre-to-centre gap S/D", 1.2, 50.0),
             ParamSpec("Re", 100.0, "Reynolds number U D / nu", 1.0, 1000.0),
-            ParamSpec("D", 1.0, "cylinder diameter D [m]", 1e-3, 100.0),
-            ParamSpec("speed", 1.0, "free stream U [m/s]", 1e-3, 100.0),
-            ParamSpec("density", 1.0, "fluid density [kg/m^3]", 1e-3, 1e4),
-            *_stream_params(30.0, 15.0, 10.0, "D"),
-            *_lateral_line_params(80),
-            ParamSpec("dt", 0.1, "sampling step [s] (several solver steps; 0.1 D/U at the defaults)", 1e-3, 10.0),
+            *_cylinder_stream_params("cylinder diameter D [m]"),
         ),
         build=_build_tandem_cylinders,
         rates=_rates(10.0, lateral_line=True),

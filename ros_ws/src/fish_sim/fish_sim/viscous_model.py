@@ -21,6 +21,7 @@ import numpy as np
 import torch
 
 from fish_sim.models import P_ATM, JointSample, Kinematics, PressureSample, Truth, arc_length_stations
+from fish_sim.physics.panel.geometry import Outline
 from fish_sim.physics.viscous import (
     Boundaries,
     Circle,
@@ -95,12 +96,10 @@ def _surface_y(outline: np.ndarray, x: float, side: float) -> float:
 
 
 def polygon_inertia(vertices: np.ndarray, density: float, about=(0.0, 0.0)) -> float:
-    """Moment of inertia [kg m²/m] of a uniform polygon (density [kg/m³]) about the body-frame point ``about``."""
-    v = np.asarray(vertices, dtype=float) - np.asarray(about, dtype=float)
-    x, y = v[:, 0], v[:, 1]
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
-    cr = x * y1 - x1 * y
-    return float(density * abs(((x * x + x * x1 + x1 * x1 + y * y + y * y1 + y1 * y1) * cr).sum()) / 12.0)
+    """Moment of inertia [kg m²/m] of a uniform polygon (density [kg/m³]) about the body-frame point ``about``:
+    the panel outline's polar moment about its centroid, carried to ``about`` (parallel axes)."""
+    mass, centroid, j0 = Outline(np.asarray(vertices, dtype=float)).mass_properties(density)
+    return float(j0 + mass * np.sum((centroid - np.asarray(about, dtype=float)) ** 2))
 
 
 def coarsenable_cells(n: float) -> tuple[int, ...]:
