@@ -31,3 +31,14 @@ def test_a_window_longer_than_the_record_is_refused():
     t = np.linspace(0.0, 10.0, 101)
     with pytest.raises(ValueError, match="window"):
         summarize(t, t, t, t, window=20.0)
+
+
+def test_simulate_measures_y_from_the_springs_rest_position_not_the_release_point():
+    """A cylinder released 0.5 D off its rest position starts at y = 0.5 D (and has barely moved after a
+    few steps), so a released run's mean position is its true offset in the wake."""
+    from fish_sim.wake_induced_vibration import simulate
+
+    rec = simulate({"U_star": 9.0, "y0": 0.5, "cells_per_d": 6, "length": 12.0, "width": 6.0, "upstream": 4.0,
+                    "compile": False, "n_surface": 4}, 0.3)
+    assert len(rec["t"]) >= 3
+    assert abs(rec["y"][0] - 0.5) < 0.02  # (the old reference point, the release position, gave about 0)

@@ -36,7 +36,7 @@ def simulate(values: dict, duration: float, seed: int = 0) -> dict[str, np.ndarr
     model = scenario.build(v, seed)
     flow = model.flow
     body = flow.bodies[-1]
-    y_rest = body.kin.pose[1]
+    y_rest = body.motion.pose0[1]  # the spring's rest position (the release offset y0 is part of y)
     q = 0.5 * flow.fluid.density * v["speed"] ** 2 * v["D"]
     rows = []
     while model.time < duration - 1e-9:
