@@ -5,7 +5,10 @@ one run per reduced velocity U* (default 1 ... 15), each ``--duration`` D/U long
 ``--window`` D/U (fish_sim.wake_induced_vibration).  Runs go through the sweep runner (cached per run
 under ``--cache``, resumable, a progress bar, ``--processes`` or ``--ray``).  At U* = 9 the keys
 ``ymax_d``, ``cl_rms``, ``cd_avg`` and ``fy`` are checked against Table 6.1; ``ymax_d_by_u_star`` holds the
-curve, drawn in out/figures/prism_cylinder/response.png.  The last line is one JSON object.
+curve, drawn in out/figures/prism_cylinder/response.png.  Each run's ``power_balance`` is the lift's work
+over the damper's in its window (1 for a settled response of eq. 6.3), and ``seed_power_bound`` the most
+that Table 6.1's lift could give over what its amplitude costs the damper at this ζ (below 1: the row is
+not a periodic solution of eq. 6.3 with m* = 10, U* = 9 and this ζ).  The last line is one JSON object.
 
 Run: .venv/bin/python bench/prism_cylinder_validation.py [--u-star 9] [--duration 200] [--cells-per-d 20]
 """
@@ -83,7 +86,8 @@ def figure(curve: dict, table: dict | None):
 def main():
     from fish_sensing.data.executors import add_executor_arguments, executor_from_arguments
     from fish_sensing.data.sweep import run_sweep
-    from fish_sim.wake_induced_vibration import summarize
+    from fish_sim.physics.viscous import TransverseSpring
+    from fish_sim.wake_induced_vibration import power_balance, power_bound, summarize
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--u-star", type=float, nargs="+", default=[float(u) for u in range(1, 16)])
@@ -114,6 +118,9 @@ def main():
         r = summarize(d["t"], d["y"], d["cd"], d["cl"], args.window)
         curve[u] = r.ymax_d
         per_run[f"{u:g}"] = {k: round(v, 5) for k, v in r.__dict__.items()}
+        # eq. 6.3's energy budget over the window: the lift's work over the damper's (1 when settled)
+        c = TransverseSpring.reduced(10.0, args.zeta, u, 1.0, 1.0, 1.0).c
+        per_run[f"{u:g}"]["power_balance"] = round(power_balance(d["t"], d["y"], d["cl"], c, 0.5, args.window), 4)
         print(f"U* = {u:g}: {per_run[f'{u:g}']}", flush=True)
     out = {"cells_per_d": args.cells_per_d, "domain_d": [args.length, args.width], "upstream_d": args.upstream,
            "duration": args.duration, "window": args.window,
@@ -123,6 +130,9 @@ def main():
     if table is not None:
         out.update({k: table[k] for k in TABLE_6_1})
         out["bounds"] = {k: bool(abs(table[k] - ref) <= tol * ref) for k, (ref, tol) in TABLE_6_1.items()}
+    # the same budget asked of Table 6.1's row: at most this fraction of the damper's need can its lift supply
+    out["seed_power_bound"] = round(power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), 10.0,
+                                                args.zeta, 9.0), 4)
     if curve:
         print(f"figure: {figure(curve, table)}")
     print(json.dumps(out))

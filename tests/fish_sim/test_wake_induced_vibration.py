@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from fish_sim.wake_induced_vibration import dominant_frequency, summarize
+from fish_sim.wake_induced_vibration import dominant_frequency, power_balance, power_bound, summarize
 
 
 def test_summary_of_a_settled_sinusoidal_response():
@@ -42,3 +42,25 @@ def test_simulate_measures_y_from_the_springs_rest_position_not_the_release_poin
                     "compile": False, "n_surface": 4}, 0.3)
     assert len(rec["t"]) >= 3
     assert abs(rec["y"][0] - 0.5) < 0.02  # (the old reference point, the release position, gave about 0)
+
+
+def test_power_balance_of_a_damper_driven_exactly_by_its_lift():
+    """Lift = c ẏ + a part in phase with y (does no work): ratio 1; twice the lift: 2."""
+    t = np.arange(0.0, 100.0, 0.01)
+    w, c, q = 2 * math.pi * 0.12, 2.2, 0.5
+    y = 0.4 * np.sin(w * t)
+    cl = (c * 0.4 * w * np.cos(w * t) + 3.0 * y) / q
+    assert power_balance(t, y, cl, c, q, 50.0) == pytest.approx(1.0, rel=1e-3)
+    assert power_balance(t, y, 2 * cl, c, q, 50.0) == pytest.approx(2.0, rel=1e-3)
+    with pytest.raises(ValueError, match="damping"):
+        power_balance(t, y, cl, 0.0, q, 50.0)
+
+
+def test_power_bound_is_one_for_a_resonant_row_whose_lift_all_goes_into_the_damper():
+    m_star, zeta, u_star, f = 10.0, 0.2, 9.0, 1 / 9.0
+    m = m_star * math.pi / 4
+    c = 2 * zeta * math.sqrt(m * (2 * math.pi * f) ** 2 * m)
+    y_amp = 0.3
+    cl_amp = c * 2 * math.pi * f * y_amp / 0.5  # the lift amplitude the damper needs
+    assert power_bound(y_amp, f, cl_amp / math.sqrt(2), m_star, zeta, u_star) == pytest.approx(1.0, rel=1e-9)
+    assert power_bound(y_amp, f, cl_amp / math.sqrt(2), m_star, zeta / 2, u_star) == pytest.approx(2.0, rel=1e-9)

@@ -3,7 +3,9 @@
 ``simulate`` runs the scenario for a while and records the cylinder's cross-stream position and force
 coefficients at every sampling step; ``summarize`` reduces the settled end of such a record to the
 quantities of the seed's Table 6.1: the amplitude Y_max / D, the rms lift coefficient, the mean drag
-coefficient and the oscillation frequency f_y D / U.
+coefficient and the oscillation frequency f_y D / U. ``power_balance`` checks a settled record against
+eq. 6.3's energy budget (over a cycle the lift's work equals what the damper dissipates), and
+``power_bound`` asks the same of a published row that gives only amplitudes and rms values.
 """
 
 from __future__ import annotations
@@ -73,3 +75,28 @@ def summarize(t: np.ndarray, y: np.ndarray, cd: np.ndarray, cl: np.ndarray, wind
     scale = diameter / speed
     return Response(float(0.5 * (np.max(y[k]) - np.min(y[k])) / diameter), float(np.sqrt(np.mean(cl[k] ** 2))), float(np.mean(cd[k])),
                     dominant_frequency(t[k], y[k]) * scale, dominant_frequency(t[k], cl[k]) * scale)
+
+
+def power_balance(t: np.ndarray, y: np.ndarray, cl: np.ndarray, damping: float, q: float, window: float) -> float:
+    """<F_y ẏ> / <c ẏ²> over the last ``window`` [s]: the lift's mean power over the damper's (F_y = q C_l, q =
+    ½ ρ U² D [N/m per unit C_l], c [N s/m²]). A settled periodic response of eq. 6.3 gives 1: the spring
+    and the mass store no energy over a cycle."""
+    t, y, cl = (np.asarray(a, dtype=float) for a in (t, y, cl))
+    if not (damping > 0 and q > 0):
+        raise ValueError(f"damping and q must be > 0, got {damping!r}, {q!r}")
+    if window <= 0 or window > t[-1] - t[0]:
+        raise ValueError(f"window must be in (0, {t[-1] - t[0]:.4g}] s (the record's length), got {window!r}")
+    k = t >= t[-1] - window
+    yd = np.gradient(y, t)[k]
+    return float(np.mean(q * cl[k] * yd) / np.mean(damping * yd**2))
+
+
+def power_bound(ymax_d: float, fy: float, cl_rms: float, m_star: float, zeta: float, u_star: float) -> float:
+    """The most a lift of rms C_l,rms at the oscillation's frequency can give over what eq. 6.3's damper
+    takes at amplitude Y_max (a sinusoidal response and lift, all of it in phase with ẏ): √2 C_l,rms q /
+    (c ω Y_max), in units D = U = ρ = 1, c = 2 ζ √(k m), m = m* π/4, k = m (2π / U*)², ω = 2π f_y.
+    Below 1 the row is not a periodic solution of eq. 6.3 with these m*, ζ and U*."""
+    m = m_star * np.pi / 4.0
+    k = m * (2.0 * np.pi / u_star) ** 2
+    c = 2.0 * zeta * np.sqrt(k * m)
+    return float(np.sqrt(2.0) * cl_rms * 0.5 / (c * 2.0 * np.pi * fy * ymax_d))
