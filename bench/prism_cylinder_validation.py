@@ -8,7 +8,8 @@ under ``--cache``, resumable, a progress bar, ``--processes`` or ``--ray``).  At
 curve, drawn in out/figures/prism_cylinder/response.png.  Each run's ``power_balance`` is the lift's work
 over the damper's in its window (1 for a settled response of eq. 6.3), and ``seed_power_bound`` the most
 that Table 6.1's lift could give over what its amplitude costs the damper at this ζ (below 1: the row is
-not a periodic solution of eq. 6.3 with m* = 10, U* = 9 and this ζ).  The last line is one JSON object.
+not a periodic solution of eq. 6.3 with m* = 10, U* = 9 and this ζ); ``bounds_power_bound`` asks it of the
+most favourable answer that the four bounds accept.  The last line is one JSON object.
 
 Run: .venv/bin/python bench/prism_cylinder_validation.py [--u-star 9] [--duration 200] [--cells-per-d 20]
 """
@@ -133,6 +134,11 @@ def main():
     # the same budget asked of Table 6.1's row: at most this fraction of the damper's need can its lift supply
     out["seed_power_bound"] = round(power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), 10.0,
                                                 args.zeta, 9.0), 4)
+    # ... and of the most favourable answer the bounds accept (least Y_max and f_y, most C_l,rms): below 1, no
+    # periodic solution of eq. 6.3 at this zeta meets all of them
+    (y_ref, y_tol), (f_ref, f_tol), (c_ref, c_tol) = (TABLE_6_1[k] for k in ("ymax_d", "fy", "cl_rms"))
+    out["bounds_power_bound"] = round(power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol),
+                                                  10.0, args.zeta, 9.0), 4)
     if curve:
         print(f"figure: {figure(curve, table)}")
     print(json.dumps(out))
