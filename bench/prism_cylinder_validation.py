@@ -33,6 +33,7 @@ for pkg in ("fish_sim", "fish_sensing"):
 FIG = ROOT / "out" / "figures" / "prism_cylinder"
 
 # Table 6.1, mesh M2 (U* = 9): reference and allowed relative error
+M_STAR = 10.0  # Table 6.1's mass ratio, the scenario's default
 TABLE_6_1 = {"ymax_d": (0.5936, 0.10), "cl_rms": (0.6752, 0.15), "cd_avg": (0.7122, 0.10), "fy": (0.1152, 0.05)}
 
 
@@ -120,7 +121,7 @@ def main():
         curve[u] = r.ymax_d
         per_run[f"{u:g}"] = {k: round(v, 5) for k, v in r.__dict__.items()}
         # eq. 6.3's energy budget over the window: the lift's work over the damper's (1 when settled)
-        c = TransverseSpring.reduced(10.0, args.zeta, u, 1.0, 1.0, 1.0).c
+        c = TransverseSpring.reduced(M_STAR, args.zeta, u, 1.0, 1.0, 1.0).c
         per_run[f"{u:g}"]["power_balance"] = round(power_balance(d["t"], d["y"], d["cl"], c, 0.5, args.window), 4)
         print(f"U* = {u:g}: {per_run[f'{u:g}']}", flush=True)
     out = {"cells_per_d": args.cells_per_d, "domain_d": [args.length, args.width], "upstream_d": args.upstream,
@@ -132,13 +133,13 @@ def main():
         out.update({k: table[k] for k in TABLE_6_1})
         out["bounds"] = {k: bool(abs(table[k] - ref) <= tol * ref) for k, (ref, tol) in TABLE_6_1.items()}
     # the same budget asked of Table 6.1's row: at most this fraction of the damper's need can its lift supply
-    out["seed_power_bound"] = round(power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), 10.0,
+    out["seed_power_bound"] = round(power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), M_STAR,
                                                 args.zeta, 9.0), 4)
     # ... and of the most favourable answer the bounds accept (least Y_max and f_y, most C_l,rms): below 1, no
     # periodic solution of eq. 6.3 at this zeta meets all of them
     (y_ref, y_tol), (f_ref, f_tol), (c_ref, c_tol) = (TABLE_6_1[k] for k in ("ymax_d", "fy", "cl_rms"))
     out["bounds_power_bound"] = round(power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol),
-                                                  10.0, args.zeta, 9.0), 4)
+                                                  M_STAR, args.zeta, 9.0), 4)
     if curve:
         print(f"figure: {figure(curve, table)}")
     print(json.dumps(out))
