@@ -121,6 +121,21 @@ def test_obstacle_viscous_builds_and_the_foil_pitches_on_its_pin():
     assert truth.label_values == ("viscous",) and dict(zip(truth.names, truth.values))["Re"] == 1000.0
 
 
+def test_obstacle_viscous_foil_outline_is_refined_to_the_grid_and_stays_within_a_fiftieth_of_a_cell():
+    """The fluid sees a NACA outline of 4 points per cell of chord (40 to 160): at 10 cells per chord its
+    signed distance differs from the 160-point outline's by under 0.02 cells near the wall."""
+    m = build("obstacle", cells_per_chord=10)
+    shape = m.flow.bodies[0].shape
+    assert len(shape.vertices) == 40
+    assert len(build("obstacle", cells_per_chord=50).flow.bodies[0].shape.vertices) == 160
+    fine = naca4("0018", 1.0, 160)
+    x, y = torch.meshgrid(torch.linspace(-0.7, 0.7, 141, dtype=torch.float64),
+                          torch.linspace(-0.2, 0.2, 41, dtype=torch.float64), indexing="ij")
+    d_fine = fine.sdf(x, y)
+    band = d_fine.abs() < 0.2  # the kernel's band and more, at 10 cells per chord
+    assert float((shape.sdf(x, y) - d_fine)[band].abs().max()) < 0.02 * 0.1
+
+
 def test_obstacle_stays_on_the_panel_method_by_default():
     sc = scenarios.get("obstacle")
     m = sc.build(sc.validate({"b": 4.0, "d": 0.3, "n_panels": 32, "plate_panels": 4}), 0)

@@ -185,12 +185,15 @@ def _build_obstacle_viscous(v, seed):
     grid = stream_grid(v["domain_length"], v["domain_width"], dx, v["upstream"], dtype_of(v["dtype"]))
     foil = naca4("0018", chord, 160)
     le = foil.vertices[np.argmax(foil.vertices[:, 0])]
+    # the outline the fluid sees, refined to the grid: its signed distance is the brute-force part of every
+    # step, and 4 points per cell of chord keep it within 0.02 cells of the 160-point outline's
+    sdf_outline = naca4("0018", chord, min(160, max(40, 4 * int(v["cells_per_chord"]))))
     inertia = polygon_inertia(foil.vertices, rho, about=le)  # the foil's density is the fluid's (§5.2)
     added = rho * math.pi * (0.5 * chord) ** 4 * (1.0 / 8.0 + 1.0)  # a plate pitching about its leading edge
     pin = TorsionalSpring(inertia, v["k"], v["c"], pivot=(0.0, 0.0), pivot_body=tuple(le), theta_rest=math.pi,
                           added_inertia=added)
     plate = Body(Rectangle(v["plate_width"], v["plate_height"]), Fixed((-v["b"], v["d"], 0.0)), "plate")
-    bodies = [Body(foil, pin, "foil"), plate]
+    bodies = [Body(sdf_outline, pin, "foil"), plate]
     nu = U * chord / v["Re"]
     fluid = FluidParams(nu=nu, density=rho, **_viscous_numerics(v, U))
     flow = ViscousFlow(grid, stream_boundaries(U), fluid, bodies)
