@@ -132,3 +132,22 @@ def test_each_run_is_simulated_with_one_blas_thread(generated, tmp_path, monkeyp
     with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):
         od.generate(replace(config, cache_dir=str(tmp_path)), processes=1, show_progress=False, splits=("val",))
     assert seen and set(seen) == {1}
+
+
+def test_scenario_settings_from_the_command_line():
+    """--set KEY=VALUE reaches every run's scenario values (YAML scalars), sorted; malformed, per-run or
+    refused settings are errors naming the setting."""
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    od.add_config_arguments(parser)
+    args = parser.parse_args(["--set", "fluid=viscous", "--set", "cells_per_chord=10", "--set", "Re=1000"])
+    config = od.config_from_arguments(args)
+    assert config.scenario_values == (("Re", 1000), ("cells_per_chord", 10), ("fluid", "viscous"))
+    assert od.config_from_arguments(parser.parse_args([])).scenario_values == ()
+    with pytest.raises(ValueError, match="KEY=VALUE"):
+        od.scenario_values_from(["fluid"])
+    with pytest.raises(ValueError, match="each run's own"):
+        od.scenario_values_from(["b=5"])
+    with pytest.raises(ValueError, match="cells_per_chord"):
+        od.scenario_values_from(["cells_per_chord=2"])  # below the scenario's range

@@ -459,12 +459,40 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--grid", type=int, default=d.grid, help="training positions: grid x grid")
     parser.add_argument("--n-val", type=int, default=d.n_val, help="validation positions")
     parser.add_argument("--n-test", type=int, default=d.n_test, help="test positions")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="a scenario parameter of every run besides b and d, e.g. --set fluid=viscous --set cells_per_chord=10",
+    )
+
+
+def scenario_values_from(settings, scenario: str = "obstacle") -> tuple[tuple[str, object], ...]:
+    """KEY=VALUE strings -> sorted (key, value) pairs, values read as YAML scalars; ValueError naming the
+    setting when it is malformed, sets b or d (each run's own), or the scenario refuses it."""
+    import yaml
+
+    from fish_sim import scenario as scenarios
+
+    values = {}
+    for item in settings:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"--set {item!r}: expected KEY=VALUE")
+        if key in ("b", "d"):
+            raise ValueError(f"--set {item!r}: b and d are each run's own position, not a setting of the dataset")
+        values[key] = yaml.safe_load(text)
+    scenarios.get(scenario).validate({**values, "b": 6.0, "d": 0.5})  # refuses unknown keys and bad values
+    return tuple(sorted(values.items()))
 
 
 def config_from_arguments(args) -> DatasetConfig:
     return replace(
         DatasetConfig(),
         scenario=args.scenario,
+        scenario_values=scenario_values_from(args.set, args.scenario),
         cache_dir=args.cache,
         duration=args.duration,
         grid=args.grid,
