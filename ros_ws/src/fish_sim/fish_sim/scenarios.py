@@ -241,9 +241,9 @@ register(
                       "plate_panels, blob_radius, max_vortices, viscosity, merge_distance and coupling are unused, "
                       "and the viscous: parameters apply)", choices=("panel", "viscous")),
             ParamSpec("Re", 1000.0, "viscous: Reynolds number U_inf chord / nu (the seed's 10 000)", 1.0, 1e5),
-            ParamSpec("cells_per_chord", 16, "viscous: grid cells per chord", 4, 200),
-            ParamSpec("domain_length", 16.0, "viscous: domain length [m] (the seed's 30)", 4.0, 400.0),
-            ParamSpec("domain_width", 8.0, "viscous: domain width between the slip walls [m] (the seed's 16)",
+            ParamSpec("cells_per_chord", 10, "viscous: grid cells per chord (sized for chapter 5's dataset on 2 cores)", 4, 200),
+            ParamSpec("domain_length", 14.0, "viscous: domain length [m] (the seed's 30)", 4.0, 400.0),
+            ParamSpec("domain_width", 6.0, "viscous: domain width between the slip walls [m] (the seed's 16)",
                       2.0, 200.0),
             ParamSpec("upstream", 10.0, "viscous: inlet upstream of the leading edge [m] (the seed's 14)", 1.0, 200.0),
             ParamSpec("sensor_layout", "arc", "viscous: sensors evenly spaced in arc length (as the panel "
