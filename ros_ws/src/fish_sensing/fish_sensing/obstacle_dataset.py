@@ -484,7 +484,7 @@ def scenario_values_from(settings, scenario: str = "obstacle") -> tuple[tuple[st
         if key in ("b", "d"):
             raise ValueError(f"--set {item!r}: b and d are each run's own position, not a setting of the dataset")
         values[key] = yaml.safe_load(text)
-    scenarios.get(scenario).validate({**values, "b": 6.0, "d": 0.5})  # refuses unknown keys and bad values
+    scenarios.get(scenario).validate(values)  # refuses unknown keys and bad values
     return tuple(sorted(values.items()))
 
 

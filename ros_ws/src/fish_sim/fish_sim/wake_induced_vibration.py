@@ -94,9 +94,9 @@ def power_balance(t: np.ndarray, y: np.ndarray, cl: np.ndarray, damping: float, 
 def power_bound(ymax_d: float, fy: float, cl_rms: float, m_star: float, zeta: float, u_star: float) -> float:
     """The most a lift of rms C_l,rms at the oscillation's frequency can give over what eq. 6.3's damper
     takes at amplitude Y_max (a sinusoidal response and lift, all of it in phase with ẏ): √2 C_l,rms q /
-    (c ω Y_max), in units D = U = ρ = 1, c = 2 ζ √(k m), m = m* π/4, k = m (2π / U*)², ω = 2π f_y.
+    (c ω Y_max), in units D = U = ρ = 1, c the damper of TransverseSpring.reduced(m*, ζ, U*), ω = 2π f_y.
     Below 1 the row is not a periodic solution of eq. 6.3 with these m*, ζ and U*."""
-    m = m_star * np.pi / 4.0
-    k = m * (2.0 * np.pi / u_star) ** 2
-    c = 2.0 * zeta * np.sqrt(k * m)
+    from fish_sim.physics.viscous import TransverseSpring
+
+    c = TransverseSpring.reduced(m_star, zeta, u_star, 1.0, 1.0, 1.0).c
     return float(np.sqrt(2.0) * cl_rms * 0.5 / (c * 2.0 * np.pi * fy * ymax_d))
