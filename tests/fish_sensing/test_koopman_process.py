@@ -35,6 +35,13 @@ def test_installed_localizer_estimates_and_survives_bad_samples(ros, localizer_p
         ros.spin_until(lambda: False, timeout=0.005)  # paced: best effort drops bursts, and a gap restarts
     assert ros.spin_until(lambda: len(got) >= 1, timeout=10.0), "no ObstacleEstimate from the process"
     assert all(math.isfinite(m.b) and math.isfinite(m.d) and m.window_size == 150 for m in got)
+    # Best effort may have dropped sample 20 before the reader matched; once estimates flow, the
+    # stream is known to arrive, so a few more refused samples make the warning certain.
+    t_last = data[-1][0]
+    for k in range(1, 4):
+        pub.publish(lateral_line_msg(t_last + k / 40.0, [math.nan] * 10, data[-1][2]))
+        ros.spin_until(lambda: False, timeout=0.05)
+    ros.spin_until(lambda: False, timeout=0.5)
     localizer_process.send_signal(signal.SIGINT)
     assert localizer_process.wait(timeout=10) == 0
     log = localizer_process.stdout.read()
