@@ -1,9 +1,10 @@
-"""Acceptance of issue 9: a recorded `obstacle` bag replayed through koopman_localizer reproduces the
-offline estimates of the shipped direct-mode estimator on the same windows.
+"""Acceptance of issues 9 and 24: a recorded `obstacle` bag replayed through koopman_localizer reproduces
+the offline estimates of the shipped direct-mode estimator on the same windows.
 
-The bag is recorded in process: the simulator node runs the obstacle scenario (panel method) in
-lockstep and the recorder node writes its lateral line. fish_bringup's player node then plays the bag
-into a fresh localizer running the shipped model.
+The bag is recorded in process: the simulator node runs the obstacle scenario in lockstep, with the panel
+method or the viscous solver (on a coarse grid and a small domain, eager, so it runs in seconds), and the
+recorder node writes its lateral line. fish_bringup's player node then plays the bag into a fresh
+localizer running the shipped model.
 """
 
 from __future__ import annotations
@@ -23,14 +24,31 @@ from fish_sensing import obstacle_estimators as oe  # noqa: E402
 
 PERIODS = 50  # control periods of 0.1 s: 5 s of simulated time, 200 lateral-line samples at 40 Hz
 
+#: The scenario's values per fluid; the viscous grid is coarse (5 cells per chord, 8 x 4 chords, Re as
+#: the YAML) so the 5 s take seconds; the flow is the same kind as the shipped dataset's.
+FLUIDS = {
+    "panel": {"b": 5.0, "d": 0.4},
+    "viscous": {
+        "b": 4.0,
+        "d": 0.4,
+        "fluid": "viscous",
+        "compile": False,
+        "cells_per_chord": 5,
+        "domain_length": 8.0,
+        "domain_width": 4.0,
+        "upstream": 5.0,
+    },
+}
 
-def test_recorded_obstacle_bag_replays_to_the_offline_estimates(ros, tmp_path):
+
+@pytest.mark.parametrize("fluid", sorted(FLUIDS))
+def test_recorded_obstacle_bag_replays_to_the_offline_estimates(ros, tmp_path, fluid):
     from fish_bringup.reader import read_messages
     from fish_sensing.nodes.koopman_localizer import KoopmanLocalizerNode
 
     bag = tmp_path / "obstacle_bag"
     # four lateral-line samples (40 Hz) per control period of 0.1 s
-    record_lockstep(ros, bag, "obstacle", {"b": 5.0, "d": 0.4}, "/fish/lateral_line", 4, PERIODS)
+    record_lockstep(ros, bag, "obstacle", FLUIDS[fluid], "/fish/lateral_line", 4, PERIODS)
     msgs = [deserialize_message(m.data, LateralLine) for m in read_messages(bag, ["/fish/lateral_line"], False)]
     assert len(msgs) >= PERIODS * 4
     times = np.array([m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in msgs])
