@@ -8,7 +8,9 @@ Runs the four shipped estimators (fish_sensing/models/obstacle_<kind>.pt) on the
   estimate_ms    one window through the node's path: exact DMD + direct-mode network [ms], median
 and the issue's bounds: direct_mode <= 1.1 x time_cnn, direct_mode < 0.2 x baseline, estimate_ms < 5.
 Figures under out/figures/koopman/: predicted against true b and d (Fig. 5.9), cumulative |alpha|
-and DMD eigenvalues of a test run (Fig. 5.5, surface modes), training curves (Fig. 5.8) from the
+and DMD eigenvalues of a test run (Fig. 5.5, surface modes), the dominant mode of a window against b
+(dmd_by_b.png: frequency, growth rate and |alpha|; the same in the JSON's ``dmd_by_b`` with their
+correlations with b and d), training curves (Fig. 5.8) from the
 curves file the shipped training wrote beside its manifest. The dataset is generated (and cached) if missing.
 Last line: one JSON object.
 
@@ -103,6 +105,42 @@ def fig_modes(run, sampler: Sampler, path: Path) -> None:
     plt.close(fig)
 
 
+def dmd_by_b(runs, sampler: Sampler, path: Path) -> dict:
+    """How the DMD spectrum of a window moves with b: for each run the first window of S (at t0), its
+    dominant oscillating mode (frequency [Hz], growth rate [1/s], |alpha| [Pa]) against b and d, with
+    Pearson correlations over the runs; the figure plots the three against b, coloured by d."""
+    rows = []
+    for r in runs:
+        dt = float(r.t[1] - r.t[0])
+        m = dmd.dominant_mode(dmd.exact_dmd(sampler.window(r, sampler.t0)), dt)
+        rows.append((r.b, r.d, m.frequency, m.growth_rate, m.amplitude))
+    a = np.array(rows)
+
+    def corr(x, y):
+        return None if np.std(x) == 0 or np.std(y) == 0 else round(float(np.corrcoef(x, y)[0, 1]), 4)
+
+    names = ("frequency_hz", "growth_rate_per_s", "amplitude_pa")
+    out = {"runs": len(rows), "window_start": sampler.t0, "window_length": sampler.length}
+    for k, name in enumerate(names):
+        col = a[:, 2 + k]
+        out[name] = {
+            "min": round(float(col.min()), 4),
+            "median": round(float(np.median(col)), 4),
+            "max": round(float(col.max()), 4),
+            "corr_b": corr(a[:, 0], col),
+            "corr_d": corr(a[:, 1], col),
+        }
+    fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), layout="constrained")
+    for ax, k, name in zip(axes, range(3), ("dominant frequency [Hz]", "growth rate [1/s]", "|alpha| [Pa]")):
+        sc = ax.scatter(a[:, 0], a[:, 2 + k], c=a[:, 1], cmap="viridis", vmin=0.0, vmax=1.0, s=14)  # d of §5.2.1
+        ax.set(xlabel="b [m]", ylabel=name)
+    fig.colorbar(sc, ax=axes, label="d [m]")
+    fig.suptitle("dominant DMD mode of one window (10 sensors, 150 samples) against the obstacle's b", fontsize=9)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return out
+
+
 def field_modes(b: float, d: float, duration: float, t0: float, rank: int, path: Path, grid: int = 24) -> dict:
     """Fig. 5.5 (field): truncated DMD (eqs. 5.15-5.21) of the pressure field between plate and foil.
 
@@ -195,7 +233,9 @@ def main(argv=None) -> dict:
     parser.add_argument("--models", default=str(oe.shipped_folder()))
     add_config_arguments(parser)
     parser.add_argument("--figures", default=str(ROOT / "out" / "figures" / "koopman"))
-    parser.add_argument("--curves", default=None, help=f"training curves (Fig. 5.8); default: {oe.CURVES_FILE} in --models")
+    parser.add_argument(
+        "--curves", default=None, help=f"training curves (Fig. 5.8); default: {oe.CURVES_FILE} in --models"
+    )
     parser.add_argument("--processes", type=int, default=2)
     parser.add_argument(
         "--regenerate",
@@ -241,6 +281,8 @@ def main(argv=None) -> dict:
     near = min(data.test, key=lambda r: (r.b - 8.15) ** 2 + (r.d - 0.18) ** 2)
     fig_modes(near, sampler, figs / "fig5_5_modes.png")
     written.append("fig5_5_modes.png")
+    spectrum = dmd_by_b([*data.train, *data.val, *data.test], sampler, figs / "dmd_by_b.png")
+    written.append("dmd_by_b.png")
     field_info = None
     if args.field:
         field_info = field_modes(
@@ -269,6 +311,7 @@ def main(argv=None) -> dict:
         "scenario": args.scenario,
         "dataset_seconds": round(t_data, 1),
         "missing_models": missing,
+        "dmd_by_b": spectrum,
         "field": field_info,
         "figures": [str(figs / f) for f in written],
     }

@@ -208,3 +208,32 @@ def test_operator_spectrum_is_orthonormal_with_fixed_signs():
     assert np.all(pivots > 0)
     # Same window, same image: the sign convention makes the spectrum a function of the data.
     np.testing.assert_allclose(dmd.operator_spectrum(z.copy()), u)
+
+
+def _decaying_waves(dt=1 / 40, samples=150, sensors=10):
+    """A mean offset, a strong 2 Hz wave decaying at 0.3 /s and a weaker 5 Hz wave, on 10 sensors."""
+    t = np.arange(samples) * dt
+    rng = np.random.default_rng(3)
+    shape = rng.normal(size=(sensors, 5))
+    strong = np.exp(-0.3 * t) * np.cos(2 * np.pi * 2.0 * t), np.exp(-0.3 * t) * np.sin(2 * np.pi * 2.0 * t)
+    weak = 0.2 * np.cos(2 * np.pi * 5.0 * t), 0.2 * np.sin(2 * np.pi * 5.0 * t)
+    return 10.0 * shape[:, :1] + shape[:, 1:] @ np.stack([*strong, *weak])
+
+
+def test_dominant_mode_is_the_strongest_wave_not_the_mean():
+    dt = 1 / 40
+    mode = dmd.dominant_mode(dmd.exact_dmd(_decaying_waves(dt)), dt)
+    assert mode.frequency == pytest.approx(2.0, rel=1e-6)
+    assert mode.growth_rate == pytest.approx(-0.3, abs=1e-6)
+    # above 3 Hz only the weak wave is left
+    weak = dmd.dominant_mode(dmd.exact_dmd(_decaying_waves(dt)), dt, min_frequency=3.0)
+    assert weak.frequency == pytest.approx(5.0, rel=1e-6) and weak.amplitude < mode.amplitude
+    assert weak.growth_rate == pytest.approx(0.0, abs=1e-6)
+
+
+def test_dominant_mode_refuses_what_has_no_wave():
+    steady = np.outer(np.arange(1.0, 11.0), np.ones(50))
+    with pytest.raises(ValueError, match="no mode oscillates"):
+        dmd.dominant_mode(dmd.exact_dmd(steady), 0.025)
+    with pytest.raises(ValueError, match="dt must be"):
+        dmd.dominant_mode(dmd.exact_dmd(_decaying_waves()), 0.0)

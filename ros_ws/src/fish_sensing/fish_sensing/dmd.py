@@ -11,7 +11,9 @@ m equally spaced times. Two algorithms:
   windows of fewer snapshots than observables (the 80 surface points of chapter 6).
 
 Both return mode amplitudes alpha (eqs. 5.14 and 5.21). ``sort_modes`` picks the three labelled
-modes of §5.4.2 and ``feature_vector`` builds Z of eq. 5.28. Plain numpy; no ROS.
+modes of §5.4.2 and ``feature_vector`` builds Z of eq. 5.28. ``dominant_mode`` names the
+oscillating mode of largest |alpha| (frequency, growth rate), for the analysis of how a window's
+spectrum moves with the obstacle (bench/koopman_eval.py). Plain numpy; no ROS.
 """
 
 from __future__ import annotations
@@ -46,6 +48,21 @@ class DMDResult:
         powers = self.eigenvalues[:, None] ** np.atleast_1d(q)[None, :]
         z = self.modes @ (powers * self.amplitudes[:, None])
         return z.real[:, 0] if q.ndim == 0 else z.real
+
+
+@dataclass(frozen=True)
+class DominantMode:
+    """The oscillating mode of largest |alpha| in a decomposition (one of its conjugate pair).
+
+    frequency [Hz] = |arg Λ| / (2π Δt); growth_rate [1/s] = ln|Λ| / Δt (negative: decaying);
+    amplitude = |alpha| [data units]; eigenvalue Λ (eq. 5.10) and its index in the result.
+    """
+
+    frequency: float
+    growth_rate: float
+    amplitude: float
+    eigenvalue: complex
+    index: int
 
 
 @dataclass(frozen=True)
@@ -215,6 +232,26 @@ def mode_similarity(modes: np.ndarray, library: np.ndarray) -> np.ndarray:
     if library.ndim != 3 or library.shape[1:] != modes.shape:
         raise ValueError(f"library must have shape (K, {modes.shape[0]}, {modes.shape[1]}), got {library.shape}")
     return np.abs(np.einsum("ni,kni->ik", modes.conj(), library))
+
+
+def dominant_mode(result: DMDResult, dt: float, min_frequency: float = 0.0) -> DominantMode:
+    """The mode of largest |alpha| among those oscillating faster than ``min_frequency`` [Hz], from a
+    decomposition of snapshots ``dt`` [s] apart: where the window's energy sits in the spectrum.
+
+    The zero-phase modes (the window's mean, eq. 5.10's real eigenvalues) never count, so over windows
+    of different runs this follows the shedding mode of §5.3.2, not the offset; nor do the round-off
+    eigenvalues of K's null space (|Λ| below 1e-6 of the largest), whose phase means nothing.
+    """
+    if not (dt > 0.0 and np.isfinite(dt)):
+        raise ValueError(f"dt must be a positive time step [s], got {dt}")
+    lam = result.eigenvalues
+    freq = np.abs(np.angle(lam)) / (2.0 * np.pi * dt)
+    live = (freq > min_frequency) & (np.abs(lam) > 1e-6 * np.abs(lam).max(initial=0.0))
+    if not live.any():
+        raise ValueError(f"no mode oscillates faster than {min_frequency} Hz in the decomposition")
+    amp = np.where(live, np.abs(result.amplitudes), -1.0)
+    i = int(np.argmax(amp))
+    return DominantMode(float(freq[i]), float(np.log(np.abs(lam[i])) / dt), float(amp[i]), complex(lam[i]), i)
 
 
 def operator_spectrum(window: np.ndarray) -> np.ndarray:
