@@ -4,7 +4,7 @@ The sweep runner (fish_sensing.data.sweep) simulates the same few short ``wake_t
 vortex panel method, pinned head-and-tail assembly, §4.2) twice into fresh caches under
 out/bench/dataset_sweep/: once on the local process pool (2 workers), once on a Ray instance that
 this bench starts with 2 CPUs (no dashboard). Each cache is turned into the shipped file
-(``wake_dataset.ship``: the deterministic NPZ of the 30 Hz rates, float32) and the two files'
+(``wake.dataset.ship``: the deterministic NPZ of the 30 Hz rates, float32) and the two files'
 sha256 are compared. Reported, last line one JSON object:
   ray_equals_local      the two shipped files are the same bytes
   local, ray            executor, runs, wall_s of the sweep, runs_per_minute (Ray's start-up, start_s,
@@ -30,10 +30,10 @@ ROOT = Path(__file__).resolve().parents[1]
 for pkg in ("fish_sim", "fish_sensing"):
     sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
 
-from fish_sensing import wake_dataset  # noqa: E402
 from fish_sensing.data import artifact  # noqa: E402
 from fish_sensing.data.executors import LocalPool, RayExecutor  # noqa: E402
-from fish_sensing.wake_dataset import DatasetConfig  # noqa: E402
+from fish_sensing.wake import dataset as wake_dataset  # noqa: E402
+from fish_sensing.wake.dataset import DatasetConfig  # noqa: E402
 
 
 def sweep_config(amplitudes, flow_speeds, duration: float, transient: float) -> DatasetConfig:

@@ -35,14 +35,14 @@ import torch  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 try:
     from fish_sensing import dmd
-    from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman import estimators as oe
+    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 except ImportError:  # no colcon overlay sourced: use the source tree
     for pkg in ("fish_sensing", "fish_sim"):
         sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
     from fish_sensing import dmd
-    from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman import estimators as oe
+    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 
 SEED_MSE = {"time_cnn": 0.0393, "direct_mode": 0.0340, "mode_kernel": 0.0325, "spectral_image": 0.0343}
 LABELS = {

@@ -43,14 +43,14 @@ import torch
 ROOT = Path(__file__).resolve().parents[1]
 try:
     from fish_sensing import dmd
-    from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman import estimators as oe
+    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 except ImportError:  # no colcon overlay sourced: use the source tree
     for pkg in ("fish_sensing", "fish_sim"):
         sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
     from fish_sensing import dmd
-    from fish_sensing import obstacle_estimators as oe
-    from fish_sensing.obstacle_dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman import estimators as oe
+    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
 
 
 def mean_shapes(windows: np.ndarray) -> np.ndarray:

@@ -38,10 +38,12 @@ for pkg in ("fish_sim", "fish_sensing"):
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from fish_sensing import wake_cases, wake_classifier, wake_dataset  # noqa: E402
 from fish_sensing.data.executors import add_executor_arguments, executor_from_arguments  # noqa: E402
-from fish_sensing.wake_classifier import WakeClassifier  # noqa: E402
-from fish_sensing.wake_dataset import LABEL_NAMES, CaseData, DatasetConfig  # noqa: E402
+from fish_sensing.wake import cases as wake_cases  # noqa: E402
+from fish_sensing.wake import classifier as wake_classifier  # noqa: E402
+from fish_sensing.wake import dataset as wake_dataset  # noqa: E402
+from fish_sensing.wake.classifier import WakeClassifier  # noqa: E402
+from fish_sensing.wake.dataset import LABEL_NAMES, CaseData, DatasetConfig  # noqa: E402
 
 FIG_DIR = ROOT / "out" / "figures" / "wake"
 BOUNDS = {"T": 0.99, "u_inf": 0.95, "A": 0.90, "St": 0.90}  # the issue's, for head_and_tail
@@ -76,7 +78,7 @@ def case_dataset(manifest: dict, case: str, cache: dict, regenerate: bool = Fals
                 if ds.missing:
                     raise CaseUnavailable(
                         f"{why}; the per-run cache {folder} lacks {len(ds.missing)} of its {len(config.runs())} runs "
-                        f"(--regenerate simulates them: python -m fish_sensing.wake_dataset --body-cases "
+                        f"(--regenerate simulates them: python -m fish_sensing.wake.dataset --body-cases "
                         f"{' '.join(config.body_cases)} --duration {config.duration:g} --transient {config.transient:g})"
                     ) from None
                 print(f"{case}: {why}; evaluated on this machine's per-run cache {folder} instead", flush=True)
@@ -289,7 +291,9 @@ def main(argv=None) -> int:
     scatter = plot_network_scatter(manifest, args.figures)
     if scatter:
         figures.append(scatter)
-    print("figures: " + ", ".join(str(p.relative_to(ROOT) if p.is_relative_to(ROOT) else p) for p in figures), flush=True)
+    print(
+        "figures: " + ", ".join(str(p.relative_to(ROOT) if p.is_relative_to(ROOT) else p) for p in figures), flush=True
+    )
 
     accuracy_out = {c: r["accuracy"] for c, r in results.items()}
     by_distance = {c: r["by_distance"] for c, r in results.items()}

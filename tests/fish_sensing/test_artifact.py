@@ -9,10 +9,11 @@ import numpy as np
 import pytest
 from test_wake_synthetic import register
 
-from fish_sensing import wake_cases, wake_dataset
 from fish_sensing.data import artifact
 from fish_sensing.data.artifact import ArtifactError
-from fish_sensing.wake_dataset import CaseData, NotShipped, small_config
+from fish_sensing.wake import cases as wake_cases
+from fish_sensing.wake import dataset as wake_dataset
+from fish_sensing.wake.dataset import CaseData, NotShipped, small_config
 
 SHIPPED = sorted(Path(wake_dataset.shipped_dir()).glob("*" + artifact.MANIFEST_SUFFIX))
 
@@ -60,7 +61,7 @@ def test_the_file_is_plain_numpy_and_the_same_bytes_for_the_same_arrays(tmp_path
 def test_an_altered_or_missing_shipped_file_is_refused_naming_it(tmp_path):
     path = tmp_path / "wake_tunnel_pinned.npz"
     artifact.write(
-        path, {"x": np.arange(1000.0)}, {"name": "w", "ship_command": "python -m fish_sensing.wake_dataset --ship"}
+        path, {"x": np.arange(1000.0)}, {"name": "w", "ship_command": "python -m fish_sensing.wake.dataset --ship"}
     )
     assert artifact.load(path).arrays["x"][999] == 999.0
     data = bytearray(path.read_bytes())
@@ -131,7 +132,7 @@ def test_the_shipped_lateral_line_gives_the_windows_of_the_cache(tmp_path):
 
     from test_obstacle_synthetic import register_synthetic
 
-    from fish_sensing import obstacle_dataset as od
+    from fish_sensing.koopman import dataset as od
 
     config = od.small_config(scenario=register_synthetic(), cache_dir=str(tmp_path / "cache"))
     with pytest.raises(ValueError, match="not in the cache"):

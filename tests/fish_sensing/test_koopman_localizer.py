@@ -17,8 +17,8 @@ import torch
 from test_obstacle_synthetic import register_synthetic
 
 from fish_sensing import dmd
-from fish_sensing import obstacle_dataset as od
-from fish_sensing import obstacle_estimators as oe
+from fish_sensing.koopman import dataset as od
+from fish_sensing.koopman import estimators as oe
 
 
 @functools.lru_cache(maxsize=1)

@@ -20,7 +20,7 @@ from rclpy.parameter import Parameter  # noqa: E402
 from rclpy.serialization import deserialize_message  # noqa: E402
 
 from fish_msgs.msg import LateralLine, ObstacleEstimate  # noqa: E402
-from fish_sensing import obstacle_estimators as oe  # noqa: E402
+from fish_sensing.koopman import estimators as oe  # noqa: E402
 
 PERIODS = 50  # control periods of 0.1 s: 5 s of simulated time, 200 lateral-line samples at 40 Hz
 

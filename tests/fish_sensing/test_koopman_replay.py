@@ -13,7 +13,7 @@ from fish_bringup.bag import BagWriter
 from fish_bringup.nodes.player import PlayerNode
 from fish_bringup.qos import QosSpec
 from fish_msgs.msg import ObstacleEstimate
-from fish_sensing import obstacle_estimators as oe
+from fish_sensing.koopman import estimators as oe
 
 
 def test_replayed_bag_reproduces_the_offline_estimates(ros, model_file, tmp_path):  # noqa: F811

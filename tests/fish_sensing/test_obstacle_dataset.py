@@ -1,4 +1,4 @@
-"""fish_sensing.obstacle_dataset on the SYNTHETIC stand-in scenario (test_obstacle_synthetic.py)."""
+"""fish_sensing.koopman.dataset on the SYNTHETIC stand-in scenario (test_obstacle_synthetic.py)."""
 
 from dataclasses import replace
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from test_obstacle_synthetic import AMBIENT, register_synthetic
 
-from fish_sensing import obstacle_dataset as od
+from fish_sensing.koopman import dataset as od
 
 
 def test_positions_of_the_full_configuration():

@@ -1,4 +1,4 @@
-"""fish_sensing.obstacle_estimators, trained on tiny data of the SYNTHETIC stand-in scenario."""
+"""fish_sensing.koopman.estimators, trained on tiny data of the SYNTHETIC stand-in scenario."""
 
 import json
 from dataclasses import replace
@@ -9,8 +9,8 @@ import torch
 from test_obstacle_synthetic import register_synthetic
 
 from fish_sensing import dmd
-from fish_sensing import obstacle_dataset as od
-from fish_sensing import obstacle_estimators as oe
+from fish_sensing.koopman import dataset as od
+from fish_sensing.koopman import estimators as oe
 
 TINY = oe.TrainConfig(runs=2, n_train=600, n_val=100, min_epochs=5, max_epochs=25, seed=3)
 

@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 from test_wake_synthetic import register
 
-from fish_sensing import wake_dataset
 from fish_sensing.data import sweep
 from fish_sensing.data.executors import LocalPool, RayExecutor, add_executor_arguments, executor_from_arguments
 from fish_sensing.data.sweep import Job, run_sweep
-from fish_sensing.wake_dataset import small_config
+from fish_sensing.wake import dataset as wake_dataset
+from fish_sensing.wake.dataset import small_config
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -106,7 +106,7 @@ KILLED_SWEEP = textwrap.dedent(
     import sys, time
     sys.path[:0] = {paths!r}
     from test_wake_synthetic import register
-    from fish_sensing import wake_dataset
+    from fish_sensing.wake import dataset as wake_dataset
 
     real = wake_dataset.simulate_run
 

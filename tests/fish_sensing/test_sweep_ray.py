@@ -13,11 +13,11 @@ import ray
 from test_sweep import square
 from test_wake_synthetic import register
 
-from fish_sensing import wake_dataset
 from fish_sensing.data import artifact
 from fish_sensing.data.executors import LocalPool, RayExecutor
 from fish_sensing.data.sweep import Job, run_sweep
-from fish_sensing.wake_dataset import small_config
+from fish_sensing.wake import dataset as wake_dataset
+from fish_sensing.wake.dataset import small_config
 
 
 def pid_worker(i: int) -> dict:

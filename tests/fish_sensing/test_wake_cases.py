@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fish_sensing import wake_cases
+from fish_sensing.wake import cases as wake_cases
 
 
 def test_six_cases_of_section_4_1():

@@ -9,9 +9,11 @@ import pytest
 import torch
 from test_wake_synthetic import register
 
-from fish_sensing import wake_cases, wake_classifier, wake_dataset
-from fish_sensing.wake_classifier import NetSpec, TrainConfig, WakeClassifier, WakeNet
-from fish_sensing.wake_dataset import CaseData, small_config
+from fish_sensing.wake import cases as wake_cases
+from fish_sensing.wake import classifier as wake_classifier
+from fish_sensing.wake import dataset as wake_dataset
+from fish_sensing.wake.classifier import NetSpec, TrainConfig, WakeClassifier, WakeNet
+from fish_sensing.wake.dataset import CaseData, small_config
 
 torch.set_num_threads(1)
 TINY = TrainConfig(

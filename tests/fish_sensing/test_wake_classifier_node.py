@@ -15,9 +15,10 @@ from rclpy.qos import qos_profile_sensor_data  # noqa: E402
 from sensor_msgs.msg import JointState  # noqa: E402
 
 from fish_msgs.msg import BodyKinematics, WakeEstimate  # noqa: E402
-from fish_sensing import wake_classifier, wake_dataset  # noqa: E402
 from fish_sensing.nodes.wake_classifier import WakeClassifierNode  # noqa: E402
-from fish_sensing.wake_classifier import NetSpec, WakeClassifier, WakeNet  # noqa: E402
+from fish_sensing.wake import classifier as wake_classifier  # noqa: E402
+from fish_sensing.wake import dataset as wake_dataset  # noqa: E402
+from fish_sensing.wake.classifier import NetSpec, WakeClassifier, WakeNet  # noqa: E402
 
 CFG = wake_dataset.DatasetConfig()
 LABELS = {
@@ -118,7 +119,7 @@ def test_nan_samples_are_refused_and_time_jumps_restart(ros, model_dir):
     times = 1.0 + np.arange(200) / 30.0
     msgs = [kin(t, [math.nan, 1.0] if i % 20 == 7 else signal(t)) for i, t in enumerate(times)]
     drive(ros, node, pub, msgs, got, expect=1)
-    from fish_sensing.wake_window import Added
+    from fish_sensing.wake.window import Added
 
     assert node.counts[Added.REFUSED_NONFINITE] == 10
     assert all(np.all(np.isfinite(m.period_probabilities)) for m in got)

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 from test_wake_synthetic import LEVER, register, signal
 
-from fish_sensing import wake_cases, wake_dataset
-from fish_sensing.wake_dataset import CaseData, DatasetConfig, small_config
+from fish_sensing.wake import cases as wake_cases
+from fish_sensing.wake import dataset as wake_dataset
+from fish_sensing.wake.dataset import CaseData, DatasetConfig, small_config
 
 
 @pytest.fixture(scope="module")

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fish_sensing.wake_window import Added, SampleWindow
+from fish_sensing.wake.window import Added, SampleWindow
 
 
 def feed(win, times, f):

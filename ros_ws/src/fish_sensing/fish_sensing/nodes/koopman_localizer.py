@@ -7,7 +7,7 @@ estimator, the window's DMD eigenvalues and the magnitudes of their amplitudes. 
 driven by the samples' stamps, not the wall clock, so a replayed bag gives the same estimates.
 A sample with a wrong number of pressures or a non-finite value is refused with a warning that
 says why; the window then restarts and the node keeps running. The science is in
-fish_sensing.obstacle_estimators (OnlineLocalizer) and fish_sensing.dmd.
+fish_sensing.koopman.estimators (OnlineLocalizer) and fish_sensing.dmd.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from fish_msgs.msg import LateralLine, ObstacleEstimate
-from fish_sensing.obstacle_estimators import ObstacleEstimator, OnlineLocalizer, model_path, shipped_folder
+from fish_sensing.koopman.estimators import ObstacleEstimator, OnlineLocalizer, model_path, shipped_folder
 from fish_sim.nodes.common import ThrottledWarnings, spin_node
 
 

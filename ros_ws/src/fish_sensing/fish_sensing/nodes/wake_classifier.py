@@ -2,7 +2,7 @@
 
 Subscribes ``kinematics`` (fish_msgs/BodyKinematics: ``link_rates`` of the head and tail links,
 or ``omega`` of a single body) or ``joint_states`` (sensor_msgs/JointState: the velocities of the
-named joints), keeps a 150-sample window at 30 Hz (fish_sensing.wake_window: other rates are
+named joints), keeps a 150-sample window at 30 Hz (fish_sensing.wake.window: other rates are
 resampled, gaps and backward time jumps restart the window, non-finite samples are refused and
 counted), runs the shipped classifier of the configured data case and publishes ``wake``
 (fish_msgs/WakeEstimate). Estimates are published every 1/publish_rate seconds of the messages'
@@ -20,9 +20,9 @@ from rclpy.qos import qos_profile_sensor_data
 from sensor_msgs.msg import JointState
 
 from fish_msgs.msg import BodyKinematics, WakeEstimate
-from fish_sensing import wake_cases
-from fish_sensing.wake_classifier import WakeClassifier
-from fish_sensing.wake_window import Added, SampleWindow
+from fish_sensing.wake import cases as wake_cases
+from fish_sensing.wake.classifier import WakeClassifier
+from fish_sensing.wake.window import Added, SampleWindow
 from fish_sim.nodes.common import ThrottledWarnings, spin_node
 
 SOURCES = ("kinematics", "joint_states")

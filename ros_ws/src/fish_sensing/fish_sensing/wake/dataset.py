@@ -27,12 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from fish_sensing import wake_cases
 from fish_sensing.data import artifact
 from fish_sensing.data.artifact import NotShipped, shipped_dir
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
 from fish_sensing.data.sweep import Job, ensure_registered, run_sweep
-from fish_sensing.wake_cases import DataCase
+from fish_sensing.paths import REPO_ROOT
+from fish_sensing.wake import cases as wake_cases
+from fish_sensing.wake.cases import DataCase
 
 AMPLITUDES_DEG = (20.0, 30.0, 40.0)  # A [deg], eq. 4.2
 PERIODS = (1.5, 2.0, 2.5)  # T [s]
@@ -263,7 +264,7 @@ def default_cache_root() -> Path:
     root = os.environ.get("FISH_OUT")
     if root:
         return Path(root) / "wake_dataset"
-    return Path(__file__).resolve().parents[4] / "out" / "wake_dataset"
+    return REPO_ROOT / "out" / "wake_dataset"
 
 
 @dataclass
@@ -526,8 +527,8 @@ def ship(
             "seed": config.seed,
             "runs": len(runs),
             "failed": {k: v for k, v in ds.failed.items() if k.startswith(f"{bc}_")},
-            "command": f"python -m fish_sensing.wake_dataset {flags}",
-            "ship_command": command or f"python -m fish_sensing.wake_dataset {flags} --ship",
+            "command": f"python -m fish_sensing.wake.dataset {flags}",
+            "ship_command": command or f"python -m fish_sensing.wake.dataset {flags} --ship",
             "cache": str(cache_folder(config, cache_dir)),
         }
         out.append(
@@ -594,7 +595,7 @@ def _main(argv=None) -> int:
     import argparse
     import time
 
-    ap = argparse.ArgumentParser(prog="python -m fish_sensing.wake_dataset", description=_main.__doc__)
+    ap = argparse.ArgumentParser(prog="python -m fish_sensing.wake.dataset", description=_main.__doc__)
     ap.add_argument("--scenario", default="wake_tunnel")
     ap.add_argument("--body-cases", nargs="+", default=list(BODY_CASES), choices=BODY_CASES)
     ap.add_argument("--distances", type=float, nargs="+", default=list(DISTANCES), help="D [m]")

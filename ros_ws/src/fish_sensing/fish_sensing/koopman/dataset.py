@@ -15,7 +15,7 @@ The runs go through the sweep runner (``data/sweep.py``); ``--ship`` writes the 
 every run into the shipped file ``datasets/<scenario>_lateral_line.npz``, which ``dataset`` and
 ``load_shipped`` read back (sha256 verified).
 
-    python -m fish_sensing.obstacle_dataset [--small] [--processes 2 | --ray [ADDRESS]] [--cache out/datasets/obstacle] [--ship]
+    python -m fish_sensing.koopman.dataset [--small] [--processes 2 | --ray [ADDRESS]] [--cache out/datasets/obstacle] [--ship]
 """
 
 from __future__ import annotations
@@ -349,8 +349,8 @@ def ship(config: DatasetConfig, folder: Path | None = None) -> Path:
         "seed": config.seed,
         "runs": {s: len(data.split(s)) for s in SPLITS},
         "failed": [{k: f[k] for k in ("split", "index", "b", "d", "error") if k in f} for f in data.failed],
-        "command": f"python -m fish_sensing.obstacle_dataset {flags}",
-        "ship_command": f"python -m fish_sensing.obstacle_dataset {flags} --ship",
+        "command": f"python -m fish_sensing.koopman.dataset {flags}",
+        "ship_command": f"python -m fish_sensing.koopman.dataset {flags} --ship",
         "cache": str(data_path(config.cache_dir)),
     }
     return artifact.write(shipped_path(config, folder), arrays, manifest, units, Path(__file__).parent)

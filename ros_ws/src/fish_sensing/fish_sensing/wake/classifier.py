@@ -23,7 +23,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from fish_sensing.wake_dataset import LABEL_NAMES, CaseData, WindowSet
+from fish_sensing.wake.dataset import LABEL_NAMES, CaseData, WindowSet
 
 PARAM_TASK = "params"  # heads T, A, u_inf
 ST_TASK = "st"  # one head over the St labels
@@ -446,7 +446,7 @@ def load(path: Path) -> WakeNet:
 
 def shipped_model_dir() -> Path:
     """The models folder of the package (fish_sensing/models)."""
-    return Path(__file__).resolve().parent / "models"
+    return Path(__file__).resolve().parents[1] / "models"
 
 
 @dataclass(frozen=True)
@@ -599,11 +599,11 @@ def _train_command(argv=None) -> int:
     import platform
     import sys
 
-    from fish_sensing import wake_cases
-    from fish_sensing.wake_dataset import DatasetConfig, small_config
-    from fish_sensing.wake_dataset import dataset as load_dataset
+    from fish_sensing.wake import cases as wake_cases
+    from fish_sensing.wake.dataset import DatasetConfig, small_config
+    from fish_sensing.wake.dataset import dataset as load_dataset
 
-    ap = argparse.ArgumentParser(prog="python -m fish_sensing.wake_classifier", description=_train_command.__doc__)
+    ap = argparse.ArgumentParser(prog="python -m fish_sensing.wake.classifier", description=_train_command.__doc__)
     ap.add_argument("--cases", nargs="+", default=list(wake_cases.CASE_NAMES), choices=wake_cases.CASE_NAMES)
     ap.add_argument("--tasks", nargs="+", default=list(TASKS), choices=TASKS)
     ap.add_argument("--restarts", type=int, default=TrainConfig.restarts, help="K, networks per data case and task")
@@ -680,7 +680,7 @@ def _train_command(argv=None) -> int:
     ds_config = small_config(**ds_kwargs) if args.small else DatasetConfig(**ds_kwargs)
     manifest_path = args.out / "wake_manifest.json"
     manifest = read_manifest(manifest_path)
-    command = "python -m fish_sensing.wake_classifier " + " ".join(argv if argv is not None else sys.argv[1:])
+    command = "python -m fish_sensing.wake.classifier " + " ".join(argv if argv is not None else sys.argv[1:])
     t0 = time.perf_counter()
     # the shipped runs when the configuration is shipped (the same on every machine), else the cache
     dataset = load_dataset(ds_config, args.cache, regenerate=args.regenerate, processes=args.processes)

@@ -14,7 +14,7 @@ loss is eq. 5.33 in m^2. Training (§5.4.5): Adam on batches of 50, fresh traini
 validation (400) windows of S each run, early stopping after 200 epochs once the validation loss
 exceeds 1.3 x its minimum, the weights of the minimum kept, the best of N runs returned.
 
-    python -m fish_sensing.obstacle_estimators --kinds all --runs 10 --out <folder>
+    python -m fish_sensing.koopman.estimators --kinds all --runs 10 --out <folder>
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ import torch
 from torch import nn
 
 from fish_sensing import dmd
-from fish_sensing.obstacle_dataset import (
+from fish_sensing.koopman.dataset import (
     ObstacleDataset,
     Run,
     Sampler,
@@ -456,14 +456,14 @@ def model_path(folder: str | Path, kind: str) -> Path:
 
 def shipped_folder() -> Path:
     """The package's models/ folder (installed with the package; --symlink-install points at the source)."""
-    return Path(__file__).resolve().parent / "models"
+    return Path(__file__).resolve().parents[1] / "models"
 
 
 def _source_state() -> dict:
     """Commit of the source tree and whether the physics (fish_sim) had uncommitted changes."""
     import subprocess
 
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]  # fish_sensing/, beside ../../fish_sim
     try:
         head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=10)
         dirty = subprocess.run(
@@ -508,9 +508,7 @@ def main(argv=None) -> None:
         action="store_true",
         help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
     )
-    parser.add_argument(
-        "--curves", default=None, help=f"validation curves (Fig. 5.8); default: {CURVES_FILE} in --out"
-    )
+    parser.add_argument("--curves", default=None, help=f"validation curves (Fig. 5.8); default: {CURVES_FILE} in --out")
     parser.add_argument("--no-score", action="store_true", help="train on T and V only; score on E later")
     parser.add_argument("--score-only", action="store_true", help="only score the saved estimators on E")
     args = parser.parse_args(argv)
@@ -525,7 +523,7 @@ def main(argv=None) -> None:
     out.mkdir(parents=True, exist_ok=True)
     manifest_path = out / "obstacle_manifest.json"
     manifest = json.loads(manifest_path.read_text()) if manifest_path.is_file() else {"estimators": {}}
-    command = "python -m fish_sensing.obstacle_estimators " + shlex.join(sys.argv[1:] if argv is None else argv)
+    command = "python -m fish_sensing.koopman.estimators " + shlex.join(sys.argv[1:] if argv is None else argv)
     now = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     if args.score_only:
         # The training runs are needed for the baseline (their mean position).
