@@ -36,13 +36,25 @@ ROOT = Path(__file__).resolve().parents[1]
 try:
     from fish_sensing import dmd
     from fish_sensing.koopman import estimators as oe
-    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman.dataset import (
+        Sampler,
+        add_config_arguments,
+        add_source_arguments,
+        config_from_arguments,
+        dataset,
+    )
 except ImportError:  # no colcon overlay sourced: use the source tree
     for pkg in ("fish_sensing", "fish_sim"):
         sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
     from fish_sensing import dmd
     from fish_sensing.koopman import estimators as oe
-    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman.dataset import (
+        Sampler,
+        add_config_arguments,
+        add_source_arguments,
+        config_from_arguments,
+        dataset,
+    )
 
 SEED_MSE = {"time_cnn": 0.0393, "direct_mode": 0.0340, "mode_kernel": 0.0325, "spectral_image": 0.0343}
 LABELS = {
@@ -236,12 +248,7 @@ def main(argv=None) -> dict:
     parser.add_argument(
         "--curves", default=None, help=f"training curves (Fig. 5.8); default: {oe.CURVES_FILE} in --models"
     )
-    parser.add_argument("--processes", type=int, default=2)
-    parser.add_argument(
-        "--regenerate",
-        action="store_true",
-        help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
-    )
+    add_source_arguments(parser)
     parser.add_argument(
         "--field", action="store_true", help="also simulate b = 8.15, d = 0.18 with field sampling (Fig. 5.5 field)"
     )

@@ -44,13 +44,25 @@ ROOT = Path(__file__).resolve().parents[1]
 try:
     from fish_sensing import dmd
     from fish_sensing.koopman import estimators as oe
-    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman.dataset import (
+        Sampler,
+        add_config_arguments,
+        add_source_arguments,
+        config_from_arguments,
+        dataset,
+    )
 except ImportError:  # no colcon overlay sourced: use the source tree
     for pkg in ("fish_sensing", "fish_sim"):
         sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
     from fish_sensing import dmd
     from fish_sensing.koopman import estimators as oe
-    from fish_sensing.koopman.dataset import Sampler, add_config_arguments, config_from_arguments, dataset
+    from fish_sensing.koopman.dataset import (
+        Sampler,
+        add_config_arguments,
+        add_source_arguments,
+        config_from_arguments,
+        dataset,
+    )
 
 
 def mean_shapes(windows: np.ndarray) -> np.ndarray:
@@ -101,12 +113,7 @@ def time_cnn_mse(train, val, test, config: oe.TrainConfig, transform) -> dict[st
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     add_config_arguments(ap)
-    ap.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
-    ap.add_argument(
-        "--regenerate",
-        action="store_true",
-        help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
-    )
+    add_source_arguments(ap)
     ap.add_argument("--trees", type=int, default=200)
     ap.add_argument("--cnn-runs", type=int, default=3, help="Time-CNN runs per input (0: skip)")
     ap.add_argument("--cnn-max-epochs", type=int, default=250)

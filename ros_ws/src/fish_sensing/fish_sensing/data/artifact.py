@@ -197,3 +197,17 @@ class NotShipped(LookupError):
 def shipped_dir() -> Path:
     """fish_sensing/datasets/ in the package (committed files, installed with it)."""
     return Path(__file__).resolve().parents[1] / "datasets"
+
+
+def add_ship_argument(parser, what: str) -> None:
+    """``--ship [FOLDER]`` of a dataset command: write ``what`` from the cache into FOLDER (default
+    :func:`shipped_dir`) and simulate nothing; ``args.ship`` is None without it."""
+    parser.add_argument(
+        "--ship",
+        nargs="?",
+        const=shipped_dir(),
+        default=None,
+        type=Path,
+        metavar="FOLDER",
+        help=f"simulate nothing: write {what} from the cache (into FOLDER, default {shipped_dir()})",
+    )

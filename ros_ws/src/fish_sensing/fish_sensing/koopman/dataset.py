@@ -450,6 +450,17 @@ class Sampler:
         return data[self.t0 : self.tf].T
 
 
+def add_source_arguments(parser: argparse.ArgumentParser) -> None:
+    """Where ``dataset`` takes the runs from: the shipped file, or with ``--regenerate`` the per-run
+    cache (``--processes`` simulations in parallel for the runs it lacks)."""
+    parser.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
+    parser.add_argument(
+        "--regenerate",
+        action="store_true",
+        help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
+    )
+
+
 def add_config_arguments(parser: argparse.ArgumentParser) -> None:
     """Command-line options that change the DatasetConfig (defaults: the dissertation's)."""
     d = DatasetConfig()
@@ -506,15 +517,7 @@ def main(argv=None) -> None:
     parser.add_argument("--small", action="store_true", help="the small test configuration")
     add_executor_arguments(parser)
     parser.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
-    parser.add_argument(
-        "--ship",
-        nargs="?",
-        const=shipped_dir(),
-        default=None,
-        type=Path,
-        metavar="FOLDER",
-        help=f"simulate nothing: write the shipped file + manifest from the cache (default folder {shipped_dir()})",
-    )
+    artifact.add_ship_argument(parser, "the shipped file + manifest")
     add_config_arguments(parser)
     args = parser.parse_args(argv)
     config = config_from_arguments(args)

@@ -39,6 +39,7 @@ from fish_sensing.koopman.dataset import (
     Sampler,
     Windows,
     add_config_arguments,
+    add_source_arguments,
     config_from_arguments,
     dataset,
 )
@@ -502,12 +503,7 @@ def main(argv=None) -> None:
     parser.add_argument("--seed", type=int, default=TrainConfig.seed)
     parser.add_argument("--out", default=str(shipped_folder()), help="folder for obstacle_<kind>.pt and the manifest")
     add_config_arguments(parser)
-    parser.add_argument("--processes", type=int, default=2, help="simulations in parallel if data are missing")
-    parser.add_argument(
-        "--regenerate",
-        action="store_true",
-        help="use the per-run cache under out/ (simulating the runs it lacks), not the shipped lateral line",
-    )
+    add_source_arguments(parser)
     parser.add_argument("--curves", default=None, help=f"validation curves (Fig. 5.8); default: {CURVES_FILE} in --out")
     parser.add_argument("--no-score", action="store_true", help="train on T and V only; score on E later")
     parser.add_argument("--score-only", action="store_true", help="only score the saved estimators on E")

@@ -605,16 +605,7 @@ def _main(argv=None) -> int:
     add_executor_arguments(ap)
     ap.add_argument("--cache", type=Path, default=None, help="cache root (default out/wake_dataset)")
     ap.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
-    ap.add_argument(
-        "--ship",
-        nargs="?",
-        const=shipped_dir(),
-        default=None,
-        type=Path,
-        metavar="FOLDER",
-        help=f"simulate nothing: write the shipped file + manifest of each body case from the cache "
-        f"(into FOLDER, default {shipped_dir()})",
-    )
+    artifact.add_ship_argument(ap, "the shipped file + manifest of each body case")
     args = ap.parse_args(argv)
     config = DatasetConfig(
         scenario=args.scenario,
