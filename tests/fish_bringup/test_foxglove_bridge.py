@@ -186,7 +186,9 @@ def test_bringup_demo_with_foxglove_serves_the_graph_live():
         first = kinematics()[0]
         assert client.wait(lambda: kinematics()[-1].x > first.x + 0.05, 90.0), (first, kinematics()[-1])
         assert kinematics()[-1].header.frame_id == "odom"
-        assert client.count("/tf") >= 10
+        # /tf is published with each kinematics sample; on a slow machine few have arrived yet, so wait
+        # for ten rather than count them at the moment x first grew.
+        assert client.wait(lambda: client.count("/tf") >= 10, 60.0), client.count("/tf")
         tf = deserialize_message(client.messages["/tf"][-1][1], TFMessage)
         assert tf.transforms[0].child_frame_id == "base_link"
         assert client.server_info["capabilities"] == ["time"]  # the graph runs on /clock
