@@ -11,7 +11,12 @@ that Table 6.1's lift could give over what its amplitude costs the damper at thi
 not a periodic solution of eq. 6.3 with m* = 10, U* = 9 and this ζ); ``bounds_power_bound`` asks it of the
 most favourable answer that the four bounds accept.  The last line is one JSON object.
 
+``--curve-from-flow-dataset`` fills the curve's other U* from the chapter-6 dataset's cached free runs
+(``fish_sensing.flow.dataset``: the same scenario and grid, 120 D/U each; ``curve_source`` says which
+point came from where), so the curve costs no simulation beyond that dataset.
+
 Run: .venv/bin/python bench/prism_cylinder_validation.py [--u-star 9] [--duration 200] [--cells-per-d 20]
+     .venv/bin/python bench/prism_cylinder_validation.py --u-star 9 --curve-from-flow-dataset
 """
 
 import os
@@ -52,8 +57,15 @@ def jobs(args):
 
     out = []
     for u in args.u_star:
-        values = {"U_star": float(u), "cells_per_d": args.cells_per_d, "length": args.length, "width": args.width,
-                  "upstream": args.upstream, "compile": not args.eager, "n_surface": 8}
+        values = {
+            "U_star": float(u),
+            "cells_per_d": args.cells_per_d,
+            "length": args.length,
+            "width": args.width,
+            "upstream": args.upstream,
+            "compile": not args.eager,
+            "n_surface": 8,
+        }
         # the scenario's defaults stay out of the cache key, so the runs cached before these options stay valid
         values.update({k: v for k, v, default in (("zeta", args.zeta, 0.2), ("y0", args.y0, 0.0)) if v != default})
         key = json.dumps({**values, "duration": args.duration}, sort_keys=True)
@@ -62,7 +74,38 @@ def jobs(args):
     return out
 
 
-def figure(curve: dict, table: dict | None):
+def flow_dataset_curve(args) -> dict[float, float]:
+    """Y_max / D (half the peak-to-peak of y) of the chapter-6 free-case runs that ``python -m
+    fish_sensing.flow.dataset`` has cached: the same scenario, grid and domain, 70 D/U of transient and
+    50 D/U recorded (its whole record is the window). Runs it has not simulated yet are skipped."""
+    from fish_sensing.flow import dataset
+
+    cfg = dataset.config("free")
+    given = dict(cfg.values)
+    ours = {
+        "cells_per_d": args.cells_per_d,
+        "length": args.length,
+        "width": args.width,
+        "upstream": args.upstream,
+        "zeta": args.zeta,
+    }
+    differ = {k: (v, given[k]) for k, v in ours.items() if given[k] != v}
+    if differ or args.y0 != 0.0:
+        raise SystemExit(
+            f"--curve-from-flow-dataset: the flow dataset's runs differ from these options "
+            f"(option, dataset): {differ or {'y0': (args.y0, 0.0)}}"
+        )
+    out = {}
+    for u in cfg.params:
+        path = dataset.run_path(cfg, u)
+        if path.exists():
+            with np.load(path) as z:
+                y = z["extra_y"] / float(z["D"])
+            out[float(u)] = float(0.5 * (y.max() - y.min()))
+    return out
+
+
+def figure(curve: dict, table: dict | None, sources: dict | None = None):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -71,13 +114,21 @@ def figure(curve: dict, table: dict | None):
     FIG.mkdir(parents=True, exist_ok=True)
     fig, ax = plt.subplots(figsize=(5.5, 3.6))
     us = sorted(curve)
-    ax.plot(us, [curve[u] for u in us], "o-", label="this solver")
+    ax.plot(us, [curve[u] for u in us], "-", color="C0")
+    for src, marker in (("bench", "o"), ("flow dataset", "s")):
+        pts = [u for u in us if (sources or {}).get(u, "bench") == src]
+        if pts:
+            label = f"this solver ({'its own runs' if src == 'bench' else 'chapter-6 dataset runs'})"
+            ax.plot(
+                pts, [curve[u] for u in pts], marker, color="C0", mfc="C0" if src == "bench" else "white", label=label
+            )
     if table is not None:
         ax.plot([9.0], [TABLE_6_1["ymax_d"][0]], "k*", ms=11, label="seed, Table 6.1 (M2)")
     ax.set_xlabel("U* = U / (f_n D)")
     ax.set_ylabel("Y_max / D")
-    ax.set_title("cylinder 5 D behind a square prism, m* = 10, ζ = 0.2, Re 100\n(compare the seed's Fig. 6.4(b))",
-                 fontsize=9)
+    ax.set_title(
+        "cylinder 5 D behind a square prism, m* = 10, ζ = 0.2, Re 100\n(compare the seed's Fig. 6.4(b))", fontsize=9
+    )
     ax.legend()
     p = FIG / "response.png"
     fig.savefig(p, dpi=130, bbox_inches="tight")
@@ -103,6 +154,12 @@ def main():
     ap.add_argument("--upstream", type=float, default=10.0, help="inlet upstream of the prism [D] (the seed's 20)")
     ap.add_argument("--cache", type=Path, default=ROOT / "out" / "prism_cylinder")
     ap.add_argument("--eager", action="store_true", help="no torch.compile")
+    ap.add_argument(
+        "--curve-from-flow-dataset",
+        action="store_true",
+        help="add to the curve the U* of fish_sensing.flow.dataset's cached free runs that "
+        "--u-star does not run (their y only: 120 D/U, the last 50 recorded)",
+    )
     add_executor_arguments(ap)
     args = ap.parse_args()
     if not 0 < args.window < args.duration:
@@ -110,8 +167,9 @@ def main():
     if any(not 1.0 <= u <= 15.0 for u in args.u_star):
         ap.error("--u-star values must lie in [1, 15] (the scenario's range)")
     js = jobs(args)
-    res = run_sweep(js, worker, args.cache, executor=executor_from_arguments(args, start_method="spawn"),
-                    desc="prism_cylinder runs")
+    res = run_sweep(
+        js, worker, args.cache, executor=executor_from_arguments(args, start_method="spawn"), desc="prism_cylinder runs"
+    )
     curve, per_run = {}, {}
     for u, job in zip(args.u_star, js):
         if job.name not in res.paths:
@@ -124,24 +182,38 @@ def main():
         c = TransverseSpring.reduced(M_STAR, args.zeta, u, 1.0, 1.0, 1.0).c
         per_run[f"{u:g}"]["power_balance"] = round(power_balance(d["t"], d["y"], d["cl"], c, 0.5, args.window), 4)
         print(f"U* = {u:g}: {per_run[f'{u:g}']}", flush=True)
-    out = {"cells_per_d": args.cells_per_d, "domain_d": [args.length, args.width], "upstream_d": args.upstream,
-           "duration": args.duration, "window": args.window,
-           "ymax_d_by_u_star": {f"{u:g}": round(curve[u], 5) for u in sorted(curve)}, "runs": per_run,
-           "failed": {k: v.get("error") for k, v in res.failed.items()}}
+    sources = {u: "bench" for u in curve}
+    if args.curve_from_flow_dataset:
+        for u, ymax in flow_dataset_curve(args).items():
+            if u not in curve:
+                curve[u], sources[u] = ymax, "flow dataset"
+    out = {
+        "cells_per_d": args.cells_per_d,
+        "domain_d": [args.length, args.width],
+        "upstream_d": args.upstream,
+        "duration": args.duration,
+        "window": args.window,
+        "ymax_d_by_u_star": {f"{u:g}": round(curve[u], 5) for u in sorted(curve)},
+        "curve_source": {f"{u:g}": sources[u] for u in sorted(curve)},
+        "runs": per_run,
+        "failed": {k: v.get("error") for k, v in res.failed.items()},
+    }
     table = per_run.get("9")
     if table is not None:
         out.update({k: table[k] for k in TABLE_6_1})
         out["bounds"] = {k: bool(abs(table[k] - ref) <= tol * ref) for k, (ref, tol) in TABLE_6_1.items()}
     # the same budget asked of Table 6.1's row: at most this fraction of the damper's need can its lift supply
-    out["seed_power_bound"] = round(power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), M_STAR,
-                                                args.zeta, 9.0), 4)
+    out["seed_power_bound"] = round(
+        power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), M_STAR, args.zeta, 9.0), 4
+    )
     # ... and of the most favourable answer the bounds accept (least Y_max and f_y, most C_l,rms): below 1, no
     # periodic solution of eq. 6.3 at this zeta meets all of them
     (y_ref, y_tol), (f_ref, f_tol), (c_ref, c_tol) = (TABLE_6_1[k] for k in ("ymax_d", "fy", "cl_rms"))
-    out["bounds_power_bound"] = round(power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol),
-                                                  M_STAR, args.zeta, 9.0), 4)
+    out["bounds_power_bound"] = round(
+        power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol), M_STAR, args.zeta, 9.0), 4
+    )
     if curve:
-        print(f"figure: {figure(curve, table)}")
+        print(f"figure: {figure(curve, table, sources)}")
     print(json.dumps(out))
 
 
