@@ -167,6 +167,18 @@ def test_run_mean_targets_and_outlier_windows(free_data):
     y[7, n + 1 : 2 * n + 1] *= 300.0  # one DMD blow-up
     keep = flow_map.inliers(y, n, a, 6.0)
     assert not keep[7] and keep.sum() >= 45
+    # a run unlike the others is not an outlier: outliers are judged among each run's own windows
+    z = 0.01 * rng.normal(size=(60, y.shape[1])) + 1.0
+    z[40:] += 50.0  # the third run's field differs from the other two's
+    z[[5, 45]] += 3.0  # one DMD blow-up in the first run and one in the third
+    run = np.repeat([0, 1, 2], 20)
+    assert flow_map.inliers(z, n, a, 6.0)[40:].sum() == 0  # all at once, the whole third run goes
+    keep = flow_map.inliers_by_run(z, run, n, a, 6.0)
+    assert list(np.flatnonzero(~keep)) == [5, 45]
+    val = z[[0, 41]] + np.array([[0.0], [3.0]])  # validation windows, judged by their run's training windows
+    assert list(flow_map.inliers_by_run(val, [0, 2], n, a, 6.0, z, run)) == [True, False]
+    with pytest.raises(ValueError, match="no reference windows"):
+        flow_map.inliers_by_run(val, [0, 3], n, a, 6.0, z, run)
     # training on run means: the targets of a run's windows are one vector
     spec = free_data.spec
     assert spec.targets == "run_mean"

@@ -44,6 +44,16 @@ def test_persistence_weighting_ignores_a_decaying_mode_with_large_amplitude():
     assert np.angle(weighted.eigenvalues) == pytest.approx([0.0, 0.4, 0.8], abs=1e-6)
 
 
+def test_persistence_weighting_does_not_reward_a_growing_fitting_mode():
+    # a mean, the fundamental at 0.4 rad and its harmonic on the unit circle, and a fitting mode of tiny
+    # amplitude at 1.7 rad that grows by 1.5 per snapshot (what exact DMD of a noisy surface window returns)
+    lam = np.array([1.0, np.exp(0.4j), np.exp(0.8j), 1.5 * np.exp(1.7j)])
+    res = dmd.DMDResult(lam, np.eye(4, dtype=complex), np.array([4.0, 1.5, 0.3, 0.004]), np.eye(4))
+    ms = flow_modes.select(res, flow_modes.HarmonicRule(ratio=1.9, ratio_max=2.1), window=60)
+    assert np.angle(ms.eigenvalues) == pytest.approx([0.0, 0.4, 0.8], abs=1e-9)
+    assert not ms.filled.any()
+
+
 def test_band_rule_takes_the_dominant_mode_per_band_and_flags_empty_bands():
     res = flow_modes.field_dmd(synthetic(w=1.04, w3=2.08, decay=0.9), rank=7)
     rule = flow_modes.forced_rule(1.04, 1.0, (0.33, 0.43))

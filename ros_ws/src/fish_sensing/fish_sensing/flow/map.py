@@ -36,7 +36,7 @@ Splits (§6.4.4): in every training run, ``windows_per_run`` window starts are d
 all valid starts (the whole recorded run), and a ``val_fraction`` of them, disjoint from the rest,
 validate; the held-out runs (``CaseSpec.test_params``: free U* = 8, 12, 15; forced A = 0.5, 0.8) are never
 seen in training. Targets (``targets="run_mean"``, default): each training window's target is the mean Y
-of its run's training windows (windows whose Y is an outlier, ``outlier_mad``, left out): in the aligned
+of its run's training windows (windows whose Y is an outlier among its run's, ``outlier_mad``, left out): in the aligned
 frame a phase-locked run has one set of field modes, and what Y varies by from window to window is DMD
 fitting noise the network would otherwise memorise. ``targets="window"`` is the chapter's.
 
@@ -76,7 +76,7 @@ class CaseSpec:
     windows_per_run: int = 0  # window starts drawn per run (train + val); 0: every valid start
     val_fraction: float = 0.2  # of each run's drawn starts, for validation
     targets: str = "run_mean"  # "run_mean" (denoised, see the module doc) or "window" (the chapter's)
-    outlier_mad: float = 6.0  # training windows with RMS scaled Y > median + k MAD are dropped; 0: keep all
+    outlier_mad: float = 6.0  # training windows whose RMS scaled Y > their run's median + k MAD are dropped; 0: keep all
     horizon: float = 20.0  # reconstruction length [D/U] (§6.5)
     zero_tol: float = modes.ZERO_TOL  # [rad], eq. 6.24
     ratio: float = 1.1  # eq. 6.25: lower limit of the recomputed second-harmonic ratio range
@@ -455,6 +455,22 @@ def inliers(y: np.ndarray, n: int, a: int, k: float, y_ref: np.ndarray | None = 
     return rms(y) <= med + k * np.median(np.abs(e_ref - med))
 
 
+def inliers_by_run(y, run, n: int, a: int, k: float, y_ref=None, run_ref=None) -> np.ndarray:
+    """(W,) bool: ``inliers`` of each run's windows among that run's (or its windows in y_ref, run_ref).
+
+    Judged against all runs at once, a whole run whose field differs from the rest's (U* = 7, the
+    largest response of U* = 1, 3, 7) would be an outlier.
+    """
+    y, run = np.asarray(y), np.asarray(run)
+    y_ref, run_ref = (y, run) if y_ref is None else (np.asarray(y_ref), np.asarray(run_ref))
+    keep = np.zeros(len(y), bool)
+    for r in np.unique(run):
+        if not np.any(run_ref == r):
+            raise ValueError(f"run {r} has no reference windows to judge its outliers by")
+        keep[run == r] = inliers(y[run == r], n, a, k, y_ref=y_ref[run_ref == r])
+    return keep
+
+
 def run_means(y: np.ndarray, run: np.ndarray) -> np.ndarray:
     """Each row of Y replaced by the mean of the rows of its run (the denoised targets of the module doc)."""
     run = np.asarray(run)
@@ -569,12 +585,12 @@ def train_case(data: CaseData, cfg: TrainConfig = TrainConfig(), log=None) -> tu
     f_ref = modes.reference_elements([w.field for w in tr])
     x_t, y_t = features(tr, s_ref, f_ref, spec.aligned)
     x_v, y_v = features(va, s_ref, f_ref, spec.aligned)
-    run_t = np.array([i for i, _ in tr_starts])
+    run_t, run_v = np.array([i for i, _ in tr_starts]), np.array([i for i, _ in va_starts])
     n_field, a = data.n_points * 3, data.rule.a
     n_t, n_v = len(x_t), len(x_v)
     if spec.outlier_mad > 0:
-        keep_t = inliers(y_t, n_field, a, spec.outlier_mad)
-        keep_v = inliers(y_v, n_field, a, spec.outlier_mad, y_ref=y_t)
+        keep_t = inliers_by_run(y_t, run_t, n_field, a, spec.outlier_mad)
+        keep_v = inliers_by_run(y_v, run_v, n_field, a, spec.outlier_mad, y_t, run_t)
         x_t, y_t, run_t, x_v, y_v = x_t[keep_t], y_t[keep_t], run_t[keep_t], x_v[keep_v], y_v[keep_v]
     if spec.targets == "run_mean":
         y_t = run_means(y_t, run_t)

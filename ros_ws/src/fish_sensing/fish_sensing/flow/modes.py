@@ -155,7 +155,9 @@ def mode_magnitude(result: dmd.DMDResult, window: int | None = None) -> np.ndarr
     mag = np.abs(result.amplitudes)
     if window is None:
         return mag
-    lam = np.minimum(np.abs(result.eigenvalues), 1.5)  # growing fitting modes are capped, not rewarded
+    # A growing mode counts as persistent, no more: with a cap above 1 a fitting mode of tiny |alpha| that
+    # grows over the window (|lambda|^60 of 1.5 is 4e10) outranked the shedding mode in 1 surface window of 6.
+    lam = np.minimum(np.abs(result.eigenvalues), 1.0)
     q = np.arange(window)[None, :]
     return mag * (lam[:, None] ** q).mean(axis=1)
 
