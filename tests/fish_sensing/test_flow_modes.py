@@ -54,6 +54,29 @@ def test_persistence_weighting_does_not_reward_a_growing_fitting_mode():
     assert not ms.filled.any()
 
 
+def test_a_mean_split_into_a_conjugate_pair_is_merged_back_into_the_zero_phase_mode():
+    # exact DMD of float32 data now and then returns the window's mean as a pair of phase +-0.0012 rad;
+    # the only exactly real mode is then a growing fitting mode of tiny amplitude (index 7)
+    rng = np.random.default_rng(3)
+    n = 12
+    cols = rng.normal(size=(n, 3)) + 1j * rng.normal(size=(n, 3)) + 3.0
+    cols /= np.linalg.norm(cols, axis=0)
+    modes = np.concatenate([cols[:, :1], np.conj(cols[:, :1]), cols[:, 1:], np.conj(cols[:, 1:]), np.eye(n)[:, :1]], 1)
+    lam = np.array([np.exp(0.0012j), np.exp(-0.0012j), np.exp(0.4j), np.exp(0.8j), np.exp(-0.4j), np.exp(-0.8j), 1.4])
+    a0 = 2.0 * np.exp(0.3j)
+    amps = np.array([a0, np.conj(a0), 1.5, 0.3, 1.5, 0.3, 0.05])
+    mean = 2 * (cols[:, 0] * a0).real  # what the pair adds to every snapshot
+    res = dmd.DMDResult(lam, modes, amps, np.eye(7))
+    merged = flow_modes.merge_mean_pairs(res)
+    np.testing.assert_allclose(merged.modes[:, 0] * merged.amplitudes[0], mean)
+    assert merged.eigenvalues[0] == pytest.approx(1.0) and merged.amplitudes[1] == 0.0
+    ms = flow_modes.select(res, flow_modes.HarmonicRule(ratio=1.9, ratio_max=2.1), window=60)
+    assert list(ms.index) == [0, 2, 3] and not ms.filled.any()
+    np.testing.assert_allclose((ms.modes[:, 0] * ms.amplitudes[0]).real, mean)
+    # with a smaller tolerance the pair is an oscillation, and stays two modes
+    assert flow_modes.merge_mean_pairs(res, tol=1e-4) is res
+
+
 def test_band_rule_takes_the_dominant_mode_per_band_and_flags_empty_bands():
     res = flow_modes.field_dmd(synthetic(w=1.04, w3=2.08, decay=0.9), rank=7)
     rule = flow_modes.forced_rule(1.04, 1.0, (0.33, 0.43))

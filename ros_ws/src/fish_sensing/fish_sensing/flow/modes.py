@@ -38,6 +38,9 @@ import numpy as np
 from fish_sensing import dmd
 
 ZERO_TOL = 1e-3  # [rad] a phase below this is "zero" (eq. 6.24)
+# [rad] a conjugate pair of phase up to this is the window's mean split in two by round-off (float32 solver
+# data): at dt 0.5 D/U a period of 157 D/U, five windows of 30 D/U; ``merge_mean_pairs`` makes it one mode
+MEAN_PAIR_TOL = 0.02
 SURFACE_RTOL = 1e-6  # singular values of a surface window below this x the largest are float32 noise
 
 
@@ -175,11 +178,43 @@ def _zero_mode(angle, mag, zero_tol):
     return int(np.argmax(mag)), True
 
 
+def merge_mean_pairs(result: dmd.DMDResult, tol: float = MEAN_PAIR_TOL, zero_tol: float = ZERO_TOL) -> dmd.DMDResult:
+    """The decomposition with each conjugate pair of phase in (zero_tol, tol] made one real mode.
+
+    Such a pair contributes 2 Re(psi alpha lambda^q) ~ 2 Re(psi alpha) |lambda|^q over a window: the mean
+    (eq. 6.23's zero-phase mode) split in two. Each half has half its amplitude and neither has a zero
+    phase, so the rule took a growing real fitting mode as the mean instead (1 surface window of 41 at
+    U* = 7). The positive member becomes psi = 2 Re(psi alpha) / ||.||, alpha = ||2 Re(psi alpha)||,
+    lambda = |lambda|; its partner keeps its slot with alpha = 0, so indices stay valid.
+    """
+    lam = np.asarray(result.eigenvalues)
+    angle = np.angle(lam)
+    pos = np.flatnonzero((angle > zero_tol) & (angle <= tol))
+    if not pos.size:
+        return result
+    modes, amps, lam = result.modes.copy(), result.amplitudes.astype(complex), lam.astype(complex)
+    for k in pos:
+        d = np.abs(lam - np.conj(lam[k]))
+        d[angle >= 0] = np.inf
+        j = int(np.argmin(d))
+        if not d[j] <= 1e-3 * abs(lam[k]):
+            continue  # no conjugate partner: not a split real mode
+        v = 2.0 * (modes[:, k] * amps[k]).real
+        norm = float(np.linalg.norm(v))
+        if norm == 0.0:
+            continue
+        modes[:, k], amps[k], lam[k] = v / norm, norm, abs(lam[k])
+        amps[j] = 0.0
+    return dmd.DMDResult(lam, modes, amps, result.operator)
+
+
 def select(result: dmd.DMDResult, rule, window: int | None = None) -> ModeSet:
     """The labelled modes of a decomposition under a HarmonicRule or a BandRule (§6.4.1).
 
-    window: None ranks modes by |alpha| as the chapter does; m ranks them by ``mode_magnitude``.
+    window: None ranks modes by |alpha| as the chapter does; m ranks them by ``mode_magnitude``. A
+    mean split into a conjugate pair of tiny phase is first merged back (``merge_mean_pairs``).
     """
+    result = merge_mean_pairs(result, zero_tol=rule.zero_tol)
     angle = np.angle(result.eigenvalues)
     mag = mode_magnitude(result, window)
     i1, f1 = _zero_mode(angle, mag, rule.zero_tol)
