@@ -34,7 +34,7 @@ phase-locked flow, and the phase is put back after the map (``modes.unalign``).
 
 Splits (§6.4.4): in every training run, ``windows_per_run`` window starts are drawn with the seed from
 all valid starts (the whole recorded run), and a ``val_fraction`` of them, disjoint from the rest,
-validate; the held-out runs (``CaseSpec.test_params``: free U* = 8, 12, 15; forced A = 0.5, 0.8) are never
+validate; the held-out runs (``CaseSpec.test_params``: free U* = 8, 15; forced A = 0.5, 0.8) are never
 seen in training. Targets (``targets="run_mean"``, default): each training window's target is the mean Y
 of its run's training windows (windows whose Y is an outlier among its run's, ``outlier_mad``, left out): in the aligned
 frame a phase-locked run has one set of field modes, and what Y varies by from window to window is DMD

@@ -17,9 +17,11 @@ Mode selection picks a labelled modes from each decomposition:
   w dt, and the unforced band recomputed from the data (``recompute_band``), as §6.4.1.2 does.
 
 Mode "magnitude" for the selection is |alpha| (the chapter's) or, with ``persistence``, |alpha| times
-the mean of |lambda|^q over the window (``mode_magnitude``), so that a fast-decaying fitting mode with a
-large initial amplitude does not outrank the steady modes (exact DMD of a window of fewer snapshots
-than surface points interpolates the data and returns such modes).
+the mean of |lambda|^q over the window, |lambda| capped at 1 (``mode_magnitude``), so that a fitting mode
+that decays from a large initial amplitude, or grows from a tiny one, does not outrank the steady modes
+(exact DMD of a window of fewer snapshots than surface points interpolates the data and returns such
+modes). A mean that the decomposition split into a conjugate pair of tiny phase is merged back into one
+zero-phase mode first (``merge_mean_pairs``).
 
 Phase normalisation (eqs. 6.31-6.32) rotates each mode so that a reference element is real and
 positive and counter-rotates its amplitude. The dissertation's reference is the first element; here
