@@ -129,7 +129,7 @@ def figure(curve: dict, table: dict | None, sources: dict | None = None):
     ax.set_title(
         "cylinder 5 D behind a square prism, m* = 10, ζ = 0.2, Re 100\n(compare the seed's Fig. 6.4(b))", fontsize=9
     )
-    ax.legend()
+    ax.legend(loc="upper left", fontsize=8)
     p = FIG / "response.png"
     fig.savefig(p, dpi=130, bbox_inches="tight")
     plt.close(fig)
