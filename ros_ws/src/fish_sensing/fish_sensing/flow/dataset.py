@@ -32,8 +32,11 @@ wall time), field and lateral-line sampling included; compiling the kernels took
 torch.compile's disk cache warm (about 12 min of wall time cold, on the busy machine). Full dataset:
 9 free runs of 120 D/U + 8 forced runs of 90 D/U = 1800 D/U, at 10 s per D/U 5.0 core-hours: 2.5 h on
 2 cores (one sweep for both cases, longest runs first, so both cores stay busy), within the 3 h of
-issue 23 with room for the larger amplitudes' extra steps. The seed's 15 + 10 runs of 300-440 D/U on
-this grid would take about 28 core-hours (14 h on 2 cores).
+issue 23 with room for the larger amplitudes' extra steps. As generated (``--processes 2``, the machine
+shared with other work at times): 4 free runs in 86 min (torch.compile's cache cold), then the other
+13 in 96 min (5765 s); a free run took 21-24 min of one core, a forced run 10-11 min, so the 17 take
+about 2.4 h when the cores are free. The seed's 15 + 10 runs of 300-440 D/U on this grid would take
+about 28 core-hours (14 h on 2 cores).
 
 Runs go through the sweep runner (one cached .npz per run under out/datasets/flow/, named
 <case>_<param>_<hash>.npz by a hash of all that determines the run, not by the split; seeded; failures
