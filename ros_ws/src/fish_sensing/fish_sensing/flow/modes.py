@@ -161,7 +161,7 @@ def mode_magnitude(result: dmd.DMDResult, window: int | None = None) -> np.ndarr
     if window is None:
         return mag
     # A growing mode counts as persistent, no more: with a cap above 1 a fitting mode of tiny |alpha| that
-    # grows over the window (|lambda|^60 of 1.5 is 4e10) outranked the shedding mode in 1 surface window of 6.
+    # grows over the window (|lambda|^60 of 1.5 is 4e10) outranked the shedding mode in up to 12 of a run's 41 surface windows.
     lam = np.minimum(np.abs(result.eigenvalues), 1.0)
     q = np.arange(window)[None, :]
     return mag * (lam[:, None] ** q).mean(axis=1)
@@ -194,20 +194,20 @@ def merge_mean_pairs(result: dmd.DMDResult, tol: float = MEAN_PAIR_TOL, zero_tol
     pos = np.flatnonzero((angle > zero_tol) & (angle <= tol))
     if not pos.size:
         return result
-    modes, amps, lam = result.modes.copy(), result.amplitudes.astype(complex), lam.astype(complex)
+    psi, amps, lam = result.modes.copy(), result.amplitudes.astype(complex), lam.astype(complex)
     for k in pos:
         d = np.abs(lam - np.conj(lam[k]))
         d[angle >= 0] = np.inf
         j = int(np.argmin(d))
         if not d[j] <= 1e-3 * abs(lam[k]):
             continue  # no conjugate partner: not a split real mode
-        v = 2.0 * (modes[:, k] * amps[k]).real
+        v = 2.0 * (psi[:, k] * amps[k]).real
         norm = float(np.linalg.norm(v))
         if norm == 0.0:
             continue
-        modes[:, k], amps[k], lam[k] = v / norm, norm, abs(lam[k])
+        psi[:, k], amps[k], lam[k] = v / norm, norm, abs(lam[k])
         amps[j] = 0.0
-    return dmd.DMDResult(lam, modes, amps, result.operator)
+    return dmd.DMDResult(lam, psi, amps, result.operator)
 
 
 def select(result: dmd.DMDResult, rule, window: int | None = None) -> ModeSet:
