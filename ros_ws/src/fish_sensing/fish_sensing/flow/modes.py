@@ -210,15 +210,21 @@ def merge_mean_pairs(result: dmd.DMDResult, tol: float = MEAN_PAIR_TOL, zero_tol
     return dmd.DMDResult(lam, psi, amps, result.operator)
 
 
+def _phases(result: dmd.DMDResult, zero_tol: float, window: int | None):
+    """(result with split means merged, angle (r,) [rad], ``mode_magnitude`` (r,)): what the rule and the
+    range recomputation read off a decomposition."""
+    result = merge_mean_pairs(result, zero_tol=zero_tol)
+    return result, np.angle(result.eigenvalues), mode_magnitude(result, window)
+
+
 def select(result: dmd.DMDResult, rule, window: int | None = None) -> ModeSet:
     """The labelled modes of a decomposition under a HarmonicRule or a BandRule (§6.4.1).
 
     window: None ranks modes by |alpha| as the chapter does; m ranks them by ``mode_magnitude``. A
-    mean split into a conjugate pair of tiny phase is first merged back (``merge_mean_pairs``).
+    mean split into a conjugate pair of tiny phase is first merged back (``merge_mean_pairs``), here as in
+    ``harmonic_ratio`` and ``dominant_phase``.
     """
-    result = merge_mean_pairs(result, zero_tol=rule.zero_tol)
-    angle = np.angle(result.eigenvalues)
-    mag = mode_magnitude(result, window)
+    result, angle, mag = _phases(result, rule.zero_tol, window)
     i1, f1 = _zero_mode(angle, mag, rule.zero_tol)
     chosen, filled = [i1], [f1]
     if isinstance(rule, HarmonicRule):
@@ -270,14 +276,14 @@ def dominant_phase(
     window: int | None = None,
 ):
     """Phase [rad] of the dominant mode (``mode_magnitude``) of positive phase outside the ``exclude`` bands."""
-    angle = np.angle(result.eigenvalues)
+    _, angle, mag = _phases(result, zero_tol, window)
     ok = angle > zero_tol
     for lo, hi in exclude:
         ok &= ~((angle > lo) & (angle < hi))
     if not ok.any():
         return None
     i = np.flatnonzero(ok)
-    return float(angle[i[np.argmax(mode_magnitude(result, window)[i])]])
+    return float(angle[i[np.argmax(mag[i])]])
 
 
 def recompute_band(
@@ -299,8 +305,7 @@ def recompute_band(
 def harmonic_ratio(result: dmd.DMDResult, zero_tol: float = ZERO_TOL, ratio: float = 1.1, window: int | None = None):
     """angle(lambda_3) / angle(lambda_2) of the chapter's free-oscillation rule (eqs. 6.24-6.25, ratio > 1.1, no
     upper limit), or None: the values from which ``recompute_band`` recomputes the second harmonic's range."""
-    angle = np.angle(result.eigenvalues)
-    mag = mode_magnitude(result, window)
+    _, angle, mag = _phases(result, zero_tol, window)
     ok = angle > zero_tol
     if not ok.any():
         return None
