@@ -1,8 +1,20 @@
 """The torch.compile fast path of the viscous solver gives the eager reference's step."""
 
+import math
+
 import torch
 
-from fish_sim.physics.viscous import Body, Boundaries, Circle, FluidParams, Grid, TransverseSpring, ViscousFlow
+from fish_sim.physics.viscous import (
+    Body,
+    Boundaries,
+    Circle,
+    FluidParams,
+    Grid,
+    Prescribed,
+    TransverseSpring,
+    ViscousFlow,
+    naca4,
+)
 
 
 def _flow(compiled: bool) -> ViscousFlow:
@@ -23,3 +35,47 @@ def test_compiled_kernels_step_as_the_eager_reference():
         assert torch.allclose(a, b, rtol=1e-9, atol=1e-9 * float(a.abs().max()))
     assert abs(eager.bodies[0].kin.pose[1] - fast.bodies[0].kin.pose[1]) < 1e-12
     assert eager.bodies[0].kin.pose[1] != 0.0  # the body moved: the coupled path ran
+
+
+def _foil_and_cylinder(compiled: bool) -> ViscousFlow:
+    """A fixed NACA foil (a polygon: the fused distance) upstream of a heaving cylinder."""
+    grid = Grid(64, 32, 1.0 / 8, origin=(-2.0, -2.0), dtype=torch.float64)
+    foil = Body(naca4("0018", 1.0, 40), name="foil")
+    heave = Prescribed(lambda t: (2.0, 0.1 * math.sin(3.0 * t), 0.0))
+    return ViscousFlow(grid, Boundaries.channel(1.0), FluidParams(nu=0.01, density=1.0, compile=compiled),
+                       [foil, Body(Circle(0.3), heave, "cylinder")])
+
+
+def test_fused_polygon_distance_is_the_eager_one():
+    poly = naca4("0018", 1.0, 40, leading_edge_at_origin=True)
+    x, y = torch.meshgrid(torch.linspace(-0.5, 1.5, 41, dtype=torch.float64),
+                          torch.linspace(-0.4, 0.4, 17, dtype=torch.float64), indexing="ij")
+    eager, fused = poly.sdf(x, y), poly.fused_sdf(x, y)
+    assert torch.allclose(eager, fused, rtol=0.0, atol=1e-14)
+    assert float(eager.min()) < 0.0 < float(eager.max())  # the lattice straddles the foil
+
+
+def test_compiled_loads_and_measures_of_a_polygon_and_a_moving_body_match_the_eager_reference():
+    torch.set_num_threads(1)
+    eager, fast = _foil_and_cylinder(False), _foil_and_cylinder(True)
+    for _ in range(3):
+        dt = eager.step()
+        assert fast.step(dt) == dt
+    for a, b in ((eager.u, fast.u), (eager.v, fast.v), (eager.p, fast.p), (eager.m0u, fast.m0u)):
+        assert torch.allclose(a, b, rtol=1e-9, atol=1e-9 * float(a.abs().max()))
+    for be, bf in zip(eager.bodies, fast.bodies):
+        for c in ("fx", "fy", "mz"):
+            assert abs(getattr(be.load, c) - getattr(bf.load, c)) <= 1e-9 * (1.0 + abs(getattr(be.load, c)))
+    assert eager.bodies[0].load.fx != 0.0
+
+
+def test_the_fixed_bodies_imprint_measured_once_is_what_measuring_every_body_gives():
+    flow = _foil_and_cylinder(False)
+    for _ in range(2):
+        flow.step()
+    moved = flow.m0u.clone(), flow.m1xu.clone(), flow.vbv.clone()
+    flow._fixed = None  # measure every body afresh at the same state
+    flow._measure([b.kin for b in flow.bodies])
+    for a, b in zip(moved, (flow.m0u, flow.m1xu, flow.vbv)):
+        assert torch.equal(a, b)
+    assert abs(float(flow.m0u.min())) < 1e-12 and float(flow.vbv.abs().max()) > 0.0  # both bodies imprinted

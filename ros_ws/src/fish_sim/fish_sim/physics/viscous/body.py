@@ -64,12 +64,14 @@ class Body:
     def moving(self) -> bool:
         return not isinstance(self.motion, Fixed)
 
-    def sdf(self, x: torch.Tensor, y: torch.Tensor, kin: Kinematics | None = None) -> torch.Tensor:
-        """Signed distance [m] of world points to the body at ``kin`` (default: now)."""
+    def sdf(self, x: torch.Tensor, y: torch.Tensor, kin: Kinematics | None = None, fused: bool = False) -> torch.Tensor:
+        """Signed distance [m] of world points to the body at ``kin`` (default: now); ``fused``: through the
+        shape's ``fused_sdf`` where it has one (shapes.py)."""
         x0, y0, th = (kin or self.kin).pose
         c, s = math.cos(th), math.sin(th)
         dx, dy = x - x0, y - y0
-        return self.shape.sdf(c * dx + s * dy, -s * dx + c * dy)
+        f = getattr(self.shape, "fused_sdf", self.shape.sdf) if fused else self.shape.sdf
+        return f(c * dx + s * dy, -s * dx + c * dy)
 
     def to_world(self, points, kin: Kinematics | None = None):
         """Body-frame points (P, 2) -> world (P, 2), as a float64 tensor."""
@@ -89,8 +91,9 @@ class Body:
                 f"domain [{gx:.4g}, {gx + grid.width:.4g}] x [{gy:.4g}, {gy + grid.height:.4g}] m "
                 f"(it must stay {margin_cells:g} cells inside)")
 
-    def measure(self, grid: Grid, kin: Kinematics, eps: float) -> Footprint:
-        """The body's footprint at ``kin`` with a kernel half-width of ``eps`` cells."""
+    def measure(self, grid: Grid, kin: Kinematics, eps: float, fused: bool = False) -> Footprint:
+        """The body's footprint at ``kin`` with a kernel half-width of ``eps`` cells (``fused``: the
+        distance through the shape's compiled ``fused_sdf``, where it has one)."""
         self.check_inside(grid, kin, margin_cells=0.0)
         dx = grid.dx
         x0, y0, _ = kin.pose
@@ -106,7 +109,7 @@ class Body:
         lx = ox + (k / 2 - G) * dx
         ly = oy + (m / 2 - G) * dx
         X, Y = torch.meshgrid(lx, ly, indexing="ij")
-        s = self.sdf(X, Y, kin) / dx
+        s = self.sdf(X, Y, kin, fused) / dx
         gx = s[2:, 1:-1] - s[:-2, 1:-1]
         gy = s[1:-1, 2:] - s[1:-1, :-2]
         norm = torch.sqrt(gx * gx + gy * gy).clamp(min=1e-12)

@@ -170,9 +170,45 @@ def vcycle(x, b, levels, smoother: str, pre: int, post: int, coarse_iterations: 
     return x, residual(x, b, top[0], top[1], top[2], px, py).abs().max()
 
 
+def restrict_coefficients(lx: torch.Tensor, ly: torch.Tensor):
+    """Coarse face coefficients (one ghost layer): half the sum of the two fine faces of each coarse face."""
+    n, m = lx.shape[0] - 2, lx.shape[1] - 2
+    cn, cm = n // 2, m // 2
+    clx = torch.zeros(cn + 2, cm + 2, dtype=lx.dtype, device=lx.device)
+    cly = torch.zeros_like(clx)
+    clx[1:cn + 2, 1:cm + 1] = 0.5 * (lx[1:n + 2:2, 1:m + 1:2] + lx[1:n + 2:2, 2:m + 2:2])
+    cly[1:cn + 1, 1:cm + 2] = 0.5 * (ly[1:n + 1:2, 1:m + 2:2] + ly[2:n + 2:2, 1:m + 2:2])
+    return clx, cly
+
+
+def level_tensors(lx: torch.Tensor, ly: torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """A level's derived arrays from its face coefficients: the fluid mask, the diagonal's inverse, the
+    red and black Gauss-Seidel weights, the Jacobi weight, and the fluid cells' count (a 0-d tensor)."""
+    n, m = lx.shape[0] - 2, lx.shape[1] - 2
+    d = -(lx[2:n + 2, 1:m + 1] + lx[1:n + 1, 1:m + 1] + ly[1:n + 1, 2:m + 2] + ly[1:n + 1, 1:m + 1])
+    open_ = d.abs() > 1e-6
+    fluid = open_.to(d.dtype)
+    inv_d = torch.where(open_, 1.0 / torch.where(open_, d, torch.ones_like(d)), torch.zeros_like(d))
+    ii = torch.arange(n, device=d.device).view(-1, 1)
+    jj = torch.arange(m, device=d.device).view(1, -1)
+    red = ((ii + jj) % 2 == 0).to(d.dtype)
+    # ω = 4/5, the 5-point stencil's best smoothing weight
+    return fluid, inv_d, inv_d * red, inv_d * (1.0 - red), 0.8 * inv_d, fluid.sum()
+
+
+def hierarchy(lx: torch.Tensor, ly: torch.Tensor, n_levels: int) -> list[tuple[torch.Tensor, ...]]:
+    """Every level's (lx, ly, *level_tensors) from the finest face coefficients down."""
+    out = []
+    for k in range(n_levels):
+        if k:
+            lx, ly = restrict_coefficients(lx, ly)
+        out.append((lx, ly, *level_tensors(lx, ly)))
+    return out
+
+
 # the kernels the solver and the multigrid call (the V-cycle calls the smoothers, the restriction, the
 # prolongation and the coarse CG itself, inside its one compiled graph)
-NAMES = ("rhs", "stage", "heun", "divergence", "subtract_gradient", "cfl_rate", "residual", "vcycle")
+NAMES = ("rhs", "stage", "heun", "divergence", "subtract_gradient", "cfl_rate", "residual", "vcycle", "hierarchy")
 
 
 @functools.cache

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import torch
 import torch.nn.functional as F
 
-from .kernels import kernels, wrap
+from .kernels import kernels, level_tensors, wrap
 
 MIN_LEVELS = 3
 MAX_COARSE_CELLS = 4096
@@ -59,22 +59,15 @@ def check_coarsenable(nx: int, ny: int) -> int:
 class Level:
     """One grid level: face coefficients (one ghost layer), the diagonal's inverse and colour masks."""
 
-    def __init__(self, lx: torch.Tensor, ly: torch.Tensor):
+    def __init__(self, lx: torch.Tensor, ly: torch.Tensor, derived: tuple[torch.Tensor, ...] | None = None):
         # lx[i, j] on the lower x-face of cell (i, j); ly likewise in y
         self.n, self.m = lx.shape[0] - 2, lx.shape[1] - 2
         self.lx, self.ly = lx, ly
-        n, m = self.n, self.m
-        d = -(lx[2:n + 2, 1:m + 1] + lx[1:n + 1, 1:m + 1] + ly[1:n + 1, 2:m + 2] + ly[1:n + 1, 1:m + 1])
-        open_ = d.abs() > 1e-6
-        self.fluid = open_.to(d.dtype)
-        self.inv_d = torch.where(open_, 1.0 / torch.where(open_, d, torch.ones_like(d)), torch.zeros_like(d))
-        self.n_fluid = float(self.fluid.sum().item())
-        ii = torch.arange(n, device=d.device).view(-1, 1)
-        jj = torch.arange(m, device=d.device).view(1, -1)
-        red = ((ii + jj) % 2 == 0).to(d.dtype)
-        self.w_red = self.inv_d * red
-        self.w_black = self.inv_d * (1.0 - red)
-        self.w_jacobi = 0.8 * self.inv_d  # ω = 4/5, the 5-point stencil's best smoothing weight
+        fluid, inv_d, w_red, w_black, w_jacobi, count = derived or level_tensors(lx, ly)
+        self.fluid, self.inv_d = fluid, inv_d
+        self.w_red, self.w_black, self.w_jacobi = w_red, w_black, w_jacobi
+        self._count = count
+        self.n_fluid = float(count)
         self.x: torch.Tensor | None = None  # the finest level's solution and right-hand side, set by solve()
         self.b: torch.Tensor | None = None
 
@@ -83,18 +76,7 @@ class Level:
         # the count as a tensor: a compiled V-cycle would otherwise specialise (and recompile) on its value,
         # which changes whenever a moving body opens or closes a cell
         return (self.lx, self.ly, self.fluid, self.w_red, self.w_black, self.w_jacobi, self.inv_d,
-                self.fluid.sum().clamp(min=1.0))
-
-
-def restrict_coefficients(lx: torch.Tensor, ly: torch.Tensor):
-    """Coarse face coefficients (one ghost layer): half the sum of the two fine faces of each coarse face."""
-    n, m = lx.shape[0] - 2, lx.shape[1] - 2
-    cn, cm = n // 2, m // 2
-    clx = torch.zeros(cn + 2, cm + 2, dtype=lx.dtype, device=lx.device)
-    cly = torch.zeros_like(clx)
-    clx[1:cn + 2, 1:cm + 1] = 0.5 * (lx[1:n + 2:2, 1:m + 1:2] + lx[1:n + 2:2, 2:m + 2:2])
-    cly[1:cn + 1, 1:cm + 2] = 0.5 * (ly[1:n + 1:2, 1:m + 2:2] + ly[2:n + 2:2, 1:m + 2:2])
-    return clx, cly
+                self._count.clamp(min=1.0))
 
 
 class MultigridPoisson:
@@ -124,10 +106,7 @@ class MultigridPoisson:
 
     def update(self, lx: torch.Tensor, ly: torch.Tensor) -> None:
         """Rebuild every level from new fine face coefficients (one ghost layer, zero on Neumann sides)."""
-        self.levels = [Level(lx, ly)]
-        for _ in range(self.n_levels - 1):
-            lx, ly = restrict_coefficients(lx, ly)
-            self.levels.append(Level(lx, ly))
+        self.levels = [Level(t[0], t[1], t[2:]) for t in self.k.hierarchy(lx, ly, self.n_levels)]
         self._tensors = tuple(lev.tensors for lev in self.levels)
         coarse = self.levels[-1]
         # CG on an n x m Laplacian converges in O(max(n, m)) steps; each step is unrolled in the compiled V-cycle

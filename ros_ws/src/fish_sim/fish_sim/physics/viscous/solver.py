@@ -125,6 +125,7 @@ class ViscousFlow:
         self.m1xu, self.m1yu, self.m1xv, self.m1yv = (grid.zeros() for _ in range(4))
         self.vbu, self.vbv = grid.zeros(), grid.zeros()
         self.poisson: MultigridPoisson | None = None
+        self._fixed: tuple[torch.Tensor, ...] | None = None  # the fixed bodies' moments (_blank_moments' layout)
         self.cv_margin = self._control_volume_margin()
         self._measure([b.kin for b in self.bodies])
         self.dt_next = self.stable_dt()
@@ -173,7 +174,7 @@ class ViscousFlow:
 
     def _measure(self, kins: list[Kinematics]) -> None:
         """Imprint every body at ``kins`` on the BDIM fields; rebuild the Poisson levels."""
-        g, eps = self.grid, self.fluid.eps
+        g = self.grid
         if self.poisson is not None:  # during a run a body's state comes from its motion
             for body, kin in zip(self.bodies, kins):
                 if not all(math.isfinite(c) for c in (*kin.pose, *kin.velocity)):
@@ -183,27 +184,14 @@ class ViscousFlow:
                     body.check_inside(g, kin, margin_cells=0.0)
                 except ValueError as e:
                     raise SimulationDiverged(f"at t = {self.time:.6g} s (step {self.steps}): {e}") from None
-        for a in (self.m0u, self.m0v):
-            a.fill_(1.0)
-        for a in (self.m1xu, self.m1yu, self.m1xv, self.m1yv, self.vbu, self.vbv):
-            a.zero_()
-        du = torch.full(g.shape, float("inf"), dtype=g.dtype, device=g.device)
-        dv = du.clone()
-        for body, kin in zip(self.bodies, kins):
-            fp = body.measure(g, kin, eps)
-            body.footprint = fp
-            bi, bj = fp.box
-            for d_new, d_all, n_x, n_y, vel, m0, m1x, m1y, vb in (
-                (fp.d_u, du, fp.nx_u, fp.ny_u, fp.vel_u, self.m0u, self.m1xu, self.m1yu, self.vbu),
-                (fp.d_v, dv, fp.nx_v, fp.ny_v, fp.vel_v, self.m0v, self.m1xv, self.m1yv, self.vbv),
-            ):
-                closer = d_new < d_all[bi, bj]
-                d_all[bi, bj] = torch.where(closer, d_new, d_all[bi, bj])
-                m1 = bdim.mu1(d_new, eps)
-                m0[bi, bj] = torch.where(closer, bdim.mu0(d_new, eps), m0[bi, bj])
-                m1x[bi, bj] = torch.where(closer, m1 * n_x, m1x[bi, bj])
-                m1y[bi, bj] = torch.where(closer, m1 * n_y, m1y[bi, bj])
-                vb[bi, bj] = torch.where(closer, vel, vb[bi, bj])
+        if self._fixed is None:  # the fixed bodies' imprint, measured once
+            self._fixed = self._blank_moments()
+            self._imprint(self._fixed, [(bd, k) for bd, k in zip(self.bodies, kins) if not bd.moving])
+        fields = (self.m0u, self.m0v, self.m1xu, self.m1yu, self.m1xv, self.m1yv, self.vbu, self.vbv)
+        for a, fixed in zip(fields, self._fixed):
+            a.copy_(fixed)
+        distances = tuple(d.clone() for d in self._fixed[len(fields):])
+        self._imprint((*fields, *distances), [(bd, k) for bd, k in zip(self.bodies, kins) if bd.moving])
         lx, ly = self._poisson_coefficients()
         if self.poisson is None:
             self.poisson = MultigridPoisson(lx, ly, (self.bcs.periodic_x, self.bcs.periodic_y),
@@ -212,6 +200,33 @@ class ViscousFlow:
                                             compiled=self.fluid.compile)
         else:
             self.poisson.update(lx, ly)
+
+    def _blank_moments(self) -> tuple[torch.Tensor, ...]:
+        """μ0, μ1 n, V of both face sets and the distance to the nearest body of each, with no body."""
+        g = self.grid
+        ones, zeros, far = (lambda: g.zeros() + 1.0), g.zeros, (lambda: g.zeros() + float("inf"))
+        return (ones(), ones(), *(zeros() for _ in range(6)), far(), far())
+
+    def _imprint(self, fields, bodies_at) -> None:
+        """Measure each (body, kinematics) of ``bodies_at`` and write its moments into ``fields`` (those of
+        :meth:`_blank_moments`) wherever it is the nearest body to a face."""
+        m0u, m0v, m1xu, m1yu, m1xv, m1yv, vbu, vbv, du, dv = fields
+        eps = self.fluid.eps
+        for body, kin in bodies_at:
+            fp = body.measure(self.grid, kin, eps, fused=self.fluid.compile)
+            body.footprint = fp
+            bi, bj = fp.box
+            for d_new, d_all, n_x, n_y, vel, m0, m1x, m1y, vb in (
+                (fp.d_u, du, fp.nx_u, fp.ny_u, fp.vel_u, m0u, m1xu, m1yu, vbu),
+                (fp.d_v, dv, fp.nx_v, fp.ny_v, fp.vel_v, m0v, m1xv, m1yv, vbv),
+            ):
+                closer = d_new < d_all[bi, bj]
+                d_all[bi, bj] = torch.where(closer, d_new, d_all[bi, bj])
+                m1 = bdim.mu1(d_new, eps)
+                m0[bi, bj] = torch.where(closer, bdim.mu0(d_new, eps), m0[bi, bj])
+                m1x[bi, bj] = torch.where(closer, m1 * n_x, m1x[bi, bj])
+                m1y[bi, bj] = torch.where(closer, m1 * n_y, m1y[bi, bj])
+                vb[bi, bj] = torch.where(closer, vel, vb[bi, bj])
 
     def _poisson_coefficients(self):
         """μ0 of the faces with one ghost layer: lx[i, j] on the lower x-face of cell (i, j) of that layout,
@@ -299,7 +314,8 @@ class ViscousFlow:
             a, b = (self.bodies[i].name for i in pair)
             raise SimulationDiverged(f"bodies {a!r} and {b!r} came too close to measure their loads apart at "
                                      f"t = {self.time:.6g} s (step {self.steps})")
-        return [cv.load(box, self.grid, u, v, self.p, self.m0u, self.m0v, start, dt, f.nu, f.density, k.pose[:2])
+        return [cv.load(box, self.grid, u, v, self.p, self.m0u, self.m0v, start, dt, f.nu, f.density, k.pose[:2],
+                        f.compile)
                 for box, k in zip(boxes, kins)]
 
     def step(self, dt: float | None = None) -> float:
