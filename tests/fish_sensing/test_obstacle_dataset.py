@@ -144,7 +144,9 @@ def test_scenario_settings_from_the_command_line():
     args = parser.parse_args(["--set", "fluid=viscous", "--set", "cells_per_chord=10", "--set", "Re=1000"])
     config = od.config_from_arguments(args)
     assert config.scenario_values == (("Re", 1000), ("cells_per_chord", 10), ("fluid", "viscous"))
-    assert od.config_from_arguments(parser.parse_args([])).scenario_values == ()
+    # the obstacle runs default to the viscous fluid; a later --set overrides the default
+    assert od.config_from_arguments(parser.parse_args([])).scenario_values == (("fluid", "viscous"),)
+    assert od.config_from_arguments(parser.parse_args(["--set", "fluid=panel"])).scenario_values == (("fluid", "panel"),)
     with pytest.raises(ValueError, match="KEY=VALUE"):
         od.scenario_values_from(["fluid"])
     with pytest.raises(ValueError, match="each run's own"):

@@ -336,6 +336,7 @@ def ship(config: DatasetConfig, folder: Path | None = None) -> Path:
     flags = (
         f"--scenario {config.scenario} --duration {config.duration:g} --grid {config.grid} "
         f"--n-val {config.n_val} --n-test {config.n_test}"
+        + "".join(f" --set {k}={v}" for k, v in config.scenario_values)
     )
     manifest = {
         "name": f"{config.scenario}_lateral_line",
@@ -475,7 +476,8 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
         action="append",
         default=[],
         metavar="KEY=VALUE",
-        help="a scenario parameter of every run besides b and d, e.g. --set fluid=viscous --set cells_per_chord=10",
+        help="a scenario parameter of every run besides b and d, e.g. --set cells_per_chord=20; the obstacle "
+        "scenario's default is --set fluid=viscous (--set fluid=panel for the vortex panel method)",
     )
 
 
@@ -499,11 +501,18 @@ def scenario_values_from(settings, scenario: str = "obstacle") -> tuple[tuple[st
     return tuple(sorted(values.items()))
 
 
+#: What the command line sets before its own ``--set`` for each scenario: the obstacle runs default to the
+#: viscous fluid, the seed's kind of flow (the panel method's wake carries almost nothing about b, issue 9);
+#: ``--set fluid=panel`` gives the panel method's.
+DEFAULT_SETTINGS = {"obstacle": ("fluid=viscous",)}
+
+
 def config_from_arguments(args) -> DatasetConfig:
+    settings = [*DEFAULT_SETTINGS.get(args.scenario, ()), *args.set]
     return replace(
         DatasetConfig(),
         scenario=args.scenario,
-        scenario_values=scenario_values_from(args.set, args.scenario),
+        scenario_values=scenario_values_from(settings, args.scenario),
         cache_dir=args.cache,
         duration=args.duration,
         grid=args.grid,
