@@ -51,85 +51,110 @@ def box_around(grid: Grid, centre, radius: float, margin_cells: float) -> Box:
                min(grid.ny + G - 1, int(math.ceil((centre[1] + half - oy) / dx)) + G))
 
 
-def _surface_flux(u, v, p, i0: int, i1: int, j0: int, j1: int, geo: torch.Tensor) -> torch.Tensor:
-    """(F_x, F_y, M_z) of the box's sides as a float64 tensor; ``geo`` = (dx, grid origin x, y, moment
-    origin x, y, ρν, ρ)."""
-    dx, ox, oy, x0, y0, mu, rho = geo.unbind()
-    J = slice(j0, j1)
-    I = slice(i0, i1)
-    yc = oy + (torch.arange(j0, j1, dtype=torch.float64, device=u.device) - 1.5) * dx
-    xc = ox + (torch.arange(i0, i1, dtype=torch.float64, device=u.device) - 1.5) * dx
-    mu_, rho_, dx_ = mu.to(u.dtype), rho.to(u.dtype), dx.to(u.dtype)
-    total = torch.zeros(3, dtype=torch.float64, device=u.device)
-    for i, s in ((i1, 1.0), (i0, -1.0)):  # the x-faces: n = (s, 0)
-        uf = u[i, J]
-        vf = 0.25 * (v[i - 1, J] + v[i, J] + v[i - 1, j0 + 1:j1 + 1] + v[i, j0 + 1:j1 + 1])
-        pf = 0.5 * (p[i - 1, J] + p[i, J])
-        dudx = (u[i + 1, J] - u[i - 1, J]) / (2 * dx_)
-        dudy = (u[i, j0 + 1:j1 + 1] - u[i, j0 - 1:j1 - 1]) / (2 * dx_)
-        dvdx = (v[i, J] + v[i, j0 + 1:j1 + 1] - v[i - 1, J] - v[i - 1, j0 + 1:j1 + 1]) / (2 * dx_)
-        tx = s * (-pf + 2 * mu_ * dudx - rho_ * uf * uf) * dx_
-        ty = s * (mu_ * (dudy + dvdx) - rho_ * vf * uf) * dx_
-        xs = ox + (i - G) * dx
-        total = total + torch.stack((tx.sum().double(), ty.sum().double(),
-                                     ((xs - x0) * ty.double() - (yc - y0) * tx.double()).sum()))
-    for j, s in ((j1, 1.0), (j0, -1.0)):  # the y-faces: n = (0, s)
-        vf = v[I, j]
-        uf = 0.25 * (u[I, j - 1] + u[i0 + 1:i1 + 1, j - 1] + u[I, j] + u[i0 + 1:i1 + 1, j])
-        pf = 0.5 * (p[I, j - 1] + p[I, j])
-        dvdy = (v[I, j + 1] - v[I, j - 1]) / (2 * dx_)
-        dvdx = (v[i0 + 1:i1 + 1, j] - v[i0 - 1:i1 - 1, j]) / (2 * dx_)
-        dudy = (u[I, j] + u[i0 + 1:i1 + 1, j] - u[I, j - 1] - u[i0 + 1:i1 + 1, j - 1]) / (2 * dx_)
-        tx = s * (mu_ * (dudy + dvdx) - rho_ * uf * vf) * dx_
-        ty = s * (-pf + 2 * mu_ * dvdy - rho_ * vf * vf) * dx_
-        ys = oy + (j - G) * dx
-        total = total + torch.stack((tx.sum().double(), ty.sum().double(),
-                                     ((xc - x0) * ty.double() - (ys - y0) * tx.double()).sum()))
-    return total
+def _side_fluxes(normal_u, tangent_v, p, s, mu, rho, dx):
+    """Traction and momentum flux through a pair of opposite sides, in the sides' own frame: ``normal_u``
+    (2, 3, n + 2) the normal velocity on the rows before, on and after each side's faces (one extra
+    column each way), ``tangent_v`` (2, 2, n + 1) the tangential velocity on the cells' rows on either
+    side, ``p`` (2, 2, n) the pressure of those cells, ``s`` (2,) the outward sign of each side.
+    Returns the normal and tangential force per face (2, n) [N/m]."""
+    un = normal_u[:, 1, 1:-1]
+    vt = 0.25 * (tangent_v[:, 0, :-1] + tangent_v[:, 1, :-1] + tangent_v[:, 0, 1:] + tangent_v[:, 1, 1:])
+    pf = 0.5 * (p[:, 0] + p[:, 1])
+    dun_dn = (normal_u[:, 2, 1:-1] - normal_u[:, 0, 1:-1]) / (2 * dx)
+    dun_dt = (normal_u[:, 1, 2:] - normal_u[:, 1, :-2]) / (2 * dx)
+    dvt_dn = (tangent_v[:, 1, :-1] + tangent_v[:, 1, 1:] - tangent_v[:, 0, :-1] - tangent_v[:, 0, 1:]) / (2 * dx)
+    sign = s[:, None]
+    fn = sign * (-pf + 2 * mu * dun_dn - rho * un * un) * dx
+    ft = sign * (mu * (dun_dt + dvt_dn) - rho * vt * un) * dx
+    return fn, ft
 
 
-def _fluid_momentum(u, v, m0u, m0v, i0: int, i1: int, j0: int, j1: int, geo: torch.Tensor) -> torch.Tensor:
-    """(P_x, P_y, L_z) of the box as a float64 tensor (``geo`` as in _surface_flux)."""
-    dx, ox, oy, x0, y0, _, rho = geo.unbind()
+def _surface_flux(xu, xv, xp, yv, yu, yp, geo: torch.Tensor) -> torch.Tensor:
+    """(F_x, F_y, M_z) of the box's sides as a float64 tensor from the windows that :func:`surface_flux`
+    cuts (x-sides: u, v, p; y-sides: v, u, p, transposed into the sides' frame); ``geo`` = (dx, the grid
+    origin's x, y, the moment origin's x, y, ρν, ρ, i0, i1, j0, j1)."""
+    dx, ox, oy, x0, y0, mu, rho, i0, i1, j0, j1 = geo.unbind()
+    t = xu.dtype
+    s = torch.tensor((1.0, -1.0), dtype=t, device=xu.device)
+    dx_, mu_, rho_ = dx.to(t), mu.to(t), rho.to(t)
+    # x-sides (n = (s, 0)): the normal force is F_x, the tangential F_y
+    tx, ty = _side_fluxes(xu, xv, xp, s, mu_, rho_, dx_)
+    yc = oy + (j0 - 1.5 + torch.arange(tx.shape[1], dtype=torch.float64, device=xu.device)) * dx
+    xs = (ox + (torch.stack((i1, i0)) - G) * dx)[:, None]
+    mz = ((xs - x0) * ty.double() - (yc - y0) * tx.double()).sum()
+    fx, fy = tx.sum(dim=1).double().sum(), ty.sum(dim=1).double().sum()
+    # y-sides (n = (0, s)): the normal force is F_y, the tangential F_x
+    ty, tx = _side_fluxes(yv, yu, yp, s, mu_, rho_, dx_)
+    xc = ox + (i0 - 1.5 + torch.arange(tx.shape[1], dtype=torch.float64, device=xu.device)) * dx
+    ys = (oy + (torch.stack((j1, j0)) - G) * dx)[:, None]
+    mz = mz + ((xc - x0) * ty.double() - (ys - y0) * tx.double()).sum()
+    return torch.stack((fx + tx.sum(dim=1).double().sum(), fy + ty.sum(dim=1).double().sum(), mz))
+
+
+def _fluid_momentum(u, v, m0u, m0v, geo: torch.Tensor) -> torch.Tensor:
+    """(P_x, P_y, L_z) of the box as a float64 tensor from its windows of u, μ0 on the x-faces ((n + 1, m))
+    and of v, μ0 on the y-faces ((n, m + 1)); ``geo`` as in _surface_flux."""
+    dx, ox, oy, x0, y0, _, rho, i0, _, j0, _ = geo.unbind()
+    n, m = v.shape[0], u.shape[1]
     dev = u.device
-    wi = torch.ones(i1 - i0 + 1, dtype=torch.float64, device=dev)
+    wi = torch.ones(n + 1, dtype=torch.float64, device=dev)
     wi[0] = wi[-1] = 0.5
-    wj = torch.ones(j1 - j0 + 1, dtype=torch.float64, device=dev)
+    wj = torch.ones(m + 1, dtype=torch.float64, device=dev)
     wj[0] = wj[-1] = 0.5
-    qu = (m0u[i0:i1 + 1, j0:j1] * u[i0:i1 + 1, j0:j1]).double() * wi[:, None]
-    qv = (m0v[i0:i1, j0:j1 + 1] * v[i0:i1, j0:j1 + 1]).double() * wj[None, :]
-    yu = oy + (torch.arange(j0, j1, dtype=torch.float64, device=dev) - 1.5) * dx - y0
-    xv = ox + (torch.arange(i0, i1, dtype=torch.float64, device=dev) - 1.5) * dx - x0
+    qu = (m0u * u).double() * wi[:, None]
+    qv = (m0v * v).double() * wj[None, :]
+    yu = oy + (j0 - 1.5 + torch.arange(m, dtype=torch.float64, device=dev)) * dx - y0
+    xv = ox + (i0 - 1.5 + torch.arange(n, dtype=torch.float64, device=dev)) * dx - x0
     a = rho * dx * dx
     return torch.stack((qu.sum(), qv.sum(), (qv * xv[:, None]).sum() - (qu * yu[None, :]).sum())) * a
 
 
 @functools.cache
 def _kernels(compiled: bool):
-    # each side's fluxes are some forty small slices: fused, a load costs a tenth of the eager ops' overhead
+    # each side's fluxes are some forty small slices: fused, a load costs a fraction of the eager ops'
+    # overhead.  The kernels see only windows (views cut here, of a shape fixed per body) and a tensor of
+    # the box's indices, so that a body that moves, or a new run's body elsewhere, needs no recompile.
     if not compiled:
         return _surface_flux, _fluid_momentum
-    return torch.compile(_surface_flux, dynamic=None), torch.compile(_fluid_momentum, dynamic=None)
+    return torch.compile(_surface_flux, dynamic=False), torch.compile(_fluid_momentum, dynamic=False)
 
 
-def _geometry(grid: Grid, origin, nu: float, density: float, device) -> torch.Tensor:
-    return torch.tensor((grid.dx, *grid.origin, *origin, density * nu, density), dtype=torch.float64, device=device)
+def _geometry(box: Box, grid: Grid, origin, nu: float, density: float, device) -> torch.Tensor:
+    return torch.tensor((grid.dx, *grid.origin, *origin, density * nu, density, box.i0, box.i1, box.j0, box.j1),
+                        dtype=torch.float64, device=device)
+
+
+def _windows(box: Box, u: torch.Tensor, v: torch.Tensor, p: torch.Tensor):
+    """The views of u, v, p that the box's sides read (layouts of _side_fluxes; y-sides transposed)."""
+    i0, i1, j0, j1 = box.i0, box.i1, box.j0, box.j1
+    xi = (i1, i0)
+    xu = torch.stack([u[i - 1:i + 2, j0 - 1:j1 + 1] for i in xi])
+    xv = torch.stack([v[i - 1:i + 1, j0:j1 + 1] for i in xi])
+    xp = torch.stack([p[i - 1:i + 1, j0:j1] for i in xi])
+    yj = (j1, j0)
+    yv = torch.stack([v[i0 - 1:i1 + 1, j - 1:j + 2].T for j in yj])
+    yu = torch.stack([u[i0:i1 + 1, j - 1:j + 1].T for j in yj])
+    yp = torch.stack([p[i0:i1, j - 1:j + 1].T for j in yj])
+    return xu, xv, xp, yv, yu, yp
 
 
 def surface_flux(box: Box, grid: Grid, u: torch.Tensor, v: torch.Tensor, p: torch.Tensor, nu: float,
                  density: float, origin, compiled: bool = False) -> tuple[float, float, float]:
     """∮ (-p n + τ·n - ρ u (u·n)) ds over the box's sides [N/m] and its moment about ``origin`` [N m/m]
     (``compiled``: through torch.compile, the eager function being the reference)."""
-    geo = _geometry(grid, origin, nu, density, u.device)
-    return tuple(_kernels(compiled)[0](u, v, p, box.i0, box.i1, box.j0, box.j1, geo).tolist())
+    geo = _geometry(box, grid, origin, nu, density, u.device)
+    return tuple(_kernels(compiled)[0](*_windows(box, u, v, p), geo).tolist())
 
 
 def fluid_momentum(box: Box, grid: Grid, u: torch.Tensor, v: torch.Tensor, m0u: torch.Tensor, m0v: torch.Tensor,
                    density: float, origin, compiled: bool = False) -> tuple[float, float, float]:
     """∫ ρ μ0 u dA over the box [kg/s per m] and its angular momentum ∫ ρ μ0 r×u dA about ``origin``
     (the faces on the box's sides count half)."""
-    geo = _geometry(grid, origin, 0.0, density, u.device)
-    return tuple(_kernels(compiled)[1](u, v, m0u, m0v, box.i0, box.i1, box.j0, box.j1, geo).tolist())
+    i0, i1, j0, j1 = box.i0, box.i1, box.j0, box.j1
+    geo = _geometry(box, grid, origin, 0.0, density, u.device)
+    iu, ju = slice(i0, i1 + 1), slice(j0, j1)
+    iv, jv = slice(i0, i1), slice(j0, j1 + 1)
+    return tuple(_kernels(compiled)[1](u[iu, ju], v[iv, jv], m0u[iu, ju], m0v[iv, jv], geo).tolist())
 
 
 @dataclass(frozen=True)
