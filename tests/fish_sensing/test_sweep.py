@@ -167,3 +167,24 @@ def test_diagnose_names_the_innermost_frame():
         d = sweep.diagnose(err, 0.5)
     assert d["error"].startswith("FloatingPointError") and "in square" in d["diagnosis"]["where"]
     assert d["diagnosis"]["elapsed_s"] == 0.5
+
+
+def torch_threads(i: int) -> dict:
+    """A worker that reports the torch intra-op threads and the OMP_NUM_THREADS it runs with."""
+    import torch
+
+    return {"threads": np.asarray(torch.get_num_threads()), "omp": np.asarray(int(os.environ["OMP_NUM_THREADS"]))}
+
+
+def test_a_run_gets_one_torch_thread_and_the_caller_its_own_back(monkeypatch):
+    import torch
+
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        name, arrays, failure = sweep.attempt(torch_threads, "run", (0,))
+        assert failure is None and int(arrays["threads"]) == 1 and int(arrays["omp"]) == 1
+        assert torch.get_num_threads() == 2 and "OMP_NUM_THREADS" not in os.environ
+    finally:
+        torch.set_num_threads(before)

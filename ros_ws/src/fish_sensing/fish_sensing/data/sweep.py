@@ -11,16 +11,20 @@ record with its diagnosis instead of data; it is listed in ``SweepResult.failed`
 again only when asked (``retry_failed``). Any other exception is a bug and stops the sweep (the
 runs cached so far stay).
 
-Each run is simulated with one BLAS thread (``single_blas_thread``): the panel method's solves are
-small, and with several processes per core a threaded BLAS is tens of times slower; it also keeps
-a run's floating-point reductions, hence its bits, the same in every worker.
+Each run is simulated with one BLAS thread and one torch thread (``single_thread``): the panel
+method's solves and the viscous solver's kernels on a CPU-sized grid are small, and with several
+processes per core a threaded pool spins at every parallel region (measured: the viscous obstacle's
+V-cycles two to three times slower with torch's default two threads in each of two workers); it also
+keeps a run's floating-point reductions, hence its bits, the same in every worker.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import socket
+import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -67,11 +71,34 @@ def failure_path(path: Path) -> Path:
     return path.with_suffix(".failed.json")
 
 
-def attempt(worker: Callable[..., dict], name: str, args: tuple) -> tuple[str, dict | None, dict | None]:
-    """Run worker(*args) with one BLAS thread: (name, arrays, None), or (name, None, diagnosis) if it failed."""
-    t0 = time.perf_counter()
+@contextlib.contextmanager
+def single_thread():
+    """One BLAS thread and one torch thread inside: a torch already imported is set to one intra-op
+    thread (and set back after), one imported inside starts with one (OMP_NUM_THREADS)."""
+    env = os.environ.get("OMP_NUM_THREADS")
+    torch = sys.modules.get("torch")
+    threads = torch.get_num_threads() if torch is not None else None
+    os.environ["OMP_NUM_THREADS"] = "1"
     try:
         with single_blas_thread():
+            if torch is not None:
+                torch.set_num_threads(1)
+            yield
+    finally:
+        if env is None:
+            os.environ.pop("OMP_NUM_THREADS", None)
+        else:
+            os.environ["OMP_NUM_THREADS"] = env
+        if threads is not None:
+            torch.set_num_threads(threads)
+
+
+def attempt(worker: Callable[..., dict], name: str, args: tuple) -> tuple[str, dict | None, dict | None]:
+    """Run worker(*args) with one BLAS and one torch thread: (name, arrays, None), or (name, None,
+    diagnosis) if it failed."""
+    t0 = time.perf_counter()
+    try:
+        with single_thread():
             arrays = worker(*args)
     except FAILURES as err:
         return name, None, diagnose(err, time.perf_counter() - t0)
