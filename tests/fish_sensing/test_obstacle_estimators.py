@@ -99,6 +99,17 @@ def test_training_is_seeded(data):
     assert not all(torch.equal(a[k], c[k]) for k in a)
 
 
+def test_training_runs_in_worker_processes_give_the_same_estimator(data):
+    config = replace(TINY, runs=2, max_epochs=3, min_epochs=3)
+    one = oe.train("direct_mode", data, config)
+    two = oe.train("direct_mode", data, config, processes=2)
+    a, b = one.estimator.net.state_dict(), two.estimator.net.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert one.min_val_loss == two.min_val_loss and one.best_run == two.best_run and one.curves == two.curves
+    with pytest.raises(ValueError, match="processes"):
+        oe.train("direct_mode", data, config, processes=0)
+
+
 @pytest.mark.parametrize("kind", ["mode_kernel", "spectral_image"])
 def test_save_and_load_give_the_same_predictions(data, kind, tmp_path):
     res = oe.train(kind, data, replace(TINY, runs=1, max_epochs=2, min_epochs=2))

@@ -33,6 +33,7 @@ import torch
 from torch import nn
 
 from fish_sensing import dmd
+from fish_sensing.data.executors import LocalPool
 from fish_sensing.koopman.dataset import (
     ObstacleDataset,
     Run,
@@ -365,7 +366,7 @@ class TrainResult:
     seconds: float = 0.0
 
 
-def fit_run(kind, xt, yt, xv, yv, n_sensors, length, library_size, config: TrainConfig, run: int, log=None):
+def fit_run(kind, xt, yt, xv, yv, n_sensors, length, library_size, config: TrainConfig, run: int):
     """One training run of §5.4.5 on features xt, xv and targets yt, yv [m]: (net, L_min [m^2], curve).
 
     Run `run` of config's seed starts from its own initial weights and batch order.
@@ -396,9 +397,14 @@ def fit_run(kind, xt, yt, xv, yv, n_sensors, length, library_size, config: Train
         elif epoch >= config.min_epochs and lv > config.stop_factor * best:
             break  # overtrained (§5.4.5)
     net.load_state_dict(best_state)
-    if log:
-        log(f"{kind} run {run}: {len(curve)} epochs, min validation loss {best:.5f}")
     return net.eval(), best, curve
+
+
+def _fit_job(kind, xt, yt, xv, yv, n_sensors, length, library_size, config: TrainConfig, run: int):
+    """A training run in a worker process, on one torch thread as in the calling process (the same bits)."""
+    torch.set_num_threads(1)
+    net, best, curve = fit_run(kind, xt, yt, xv, yv, n_sensors, length, library_size, config, run)
+    return run, net, best, curve
 
 
 def train(
@@ -407,28 +413,42 @@ def train(
     config: TrainConfig = TrainConfig(),
     sampler: Sampler = SAMPLER,
     log=None,
+    processes: int = 1,
 ) -> TrainResult:
-    """Train config.runs estimators of one kind and keep the one of least validation loss (eqs. 5.34-5.35)."""
+    """Train config.runs estimators of one kind and keep the one of least validation loss (eqs. 5.34-5.35).
+
+    ``processes`` > 1 trains the runs in that many fresh worker processes (spawned: torch's thread pools
+    do not survive a fork); each run is seeded by its index, so the result is the same either way."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
+    if not (isinstance(processes, int) and processes >= 1):
+        raise ValueError(f"processes must be an integer >= 1, got {processes!r}")
     t_start = time.monotonic()
     library = mode_library(data.train, sampler) if kind == "mode_kernel" else None
+    lib_size = 0 if library is None else len(library)
     n_sensors = data.train[0].pressure.shape[1]
-    result = None
-    for run in range(config.runs):
+
+    def job(run: int) -> tuple:
         # Training and validation windows are drawn afresh for every run (§5.4.5).
         rng = np.random.default_rng([config.seed, run])
         wt = sampler.sample(data.train, config.n_train, rng)
         wv = sampler.sample(data.val, config.n_val, rng)
         xt, xv = batch_features(kind, wt.pressure, library), batch_features(kind, wv.pressure, library)
-        lib_size = 0 if library is None else len(library)
-        net, best, curve = fit_run(
-            kind, xt, wt.targets, xv, wv.targets, n_sensors, sampler.length, lib_size, config, run, log
-        )
-        if result is None:
-            est = ObstacleEstimator(kind, net, n_sensors, sampler.length, library)
-            result = TrainResult(est, 0)
-        elif best < min(result.min_val_loss):
+        return kind, xt, wt.targets, xv, wv.targets, n_sensors, sampler.length, lib_size, config, run
+
+    if processes == 1:
+        fits = (_fit_job(*job(run)) for run in range(config.runs))
+    else:
+        fits = LocalPool(processes, start_method="spawn").map_unordered(_fit_job, [job(r) for r in range(config.runs)])
+    done = {}
+    for run, net, best, curve in fits:
+        done[run] = (net, best, curve)
+        if log:
+            log(f"{kind} run {run}: {len(curve)} epochs, min validation loss {best:.5f}")
+    result = TrainResult(None, 0)
+    for run in range(config.runs):  # in run order: the first of equal losses wins, as in one process
+        net, best, curve = done[run]
+        if result.estimator is None or best < min(result.min_val_loss):
             result.estimator = ObstacleEstimator(kind, net, n_sensors, sampler.length, library)
             result.best_run = run
         result.min_val_loss.append(best)
@@ -501,6 +521,9 @@ def main(argv=None) -> None:
     parser.add_argument("--max-epochs", type=int, default=TrainConfig.max_epochs)
     parser.add_argument("--min-epochs", type=int, default=TrainConfig.min_epochs)
     parser.add_argument("--seed", type=int, default=TrainConfig.seed)
+    parser.add_argument(
+        "--train-processes", type=int, default=1, help="training runs in parallel (worker processes; same result)"
+    )
     parser.add_argument("--out", default=str(shipped_folder()), help="folder for obstacle_<kind>.pt and the manifest")
     add_config_arguments(parser)
     add_source_arguments(parser)
@@ -532,7 +555,8 @@ def main(argv=None) -> None:
     data = dataset(dconfig, args.regenerate, processes=args.processes, splits=splits)
     curves = {}
     for kind in kinds:
-        res = train(kind, data, config, log=lambda s: print(s, file=sys.stderr, flush=True))
+        res = train(kind, data, config, log=lambda s: print(s, file=sys.stderr, flush=True),
+                    processes=args.train_processes)
         res.estimator.meta = {"kind": kind, "best_run": res.best_run, "min_val_loss": min(res.min_val_loss)}
         res.estimator.save(model_path(out, kind))
         manifest["estimators"][kind] = {
