@@ -16,8 +16,8 @@
       # The fluid: panel (the vortex panel method, inviscid, faster than real time) or viscous (2D
       # Navier-Stokes, the seed's own flow; on a CPU far slower than real time). Only viscous reads these:
       fluid: panel
-      # Sized for chapter 5's dataset (94 runs of 25 s) in 4 h on 2 CPU cores: about 5 CPU-min a run,
-      # compiled (measured 2026-12-17). The seed's: Re 10000 (nu 0.001), a 30 x 16 domain, 14 upstream;
+      # Sized for chapter 5's dataset (94 runs of 25 s) in 4 h on 2 CPU cores: about 2 CPU-min a run,
+      # compiled, one torch thread per process (measured 2026-12-18: the 94 runs in about 1.5 h). The seed's: Re 10000 (nu 0.001), a 30 x 16 domain, 14 upstream;
       # on a GPU set Re, cells_per_chord (the plate is 0.1 chord thick), domain_length, domain_width, upstream.
       Re: 1000.0             # U_inf chord / nu; the seed's is 10 000 (nu = 0.001), out of reach on a CPU
       cells_per_chord: 10    # grid cells per chord (the plate is then 1 cell thick, smeared by the kernel)
