@@ -119,6 +119,44 @@ def test_generation_of_some_splits_only(generated):
         od.generate(config, splits=("training",))
 
 
+def test_a_partial_ship_carries_its_runs_into_a_fresh_cache(generated, tmp_path, monkeypatch):
+    """A dataset simulated over several sessions: the runs shipped so far reach a fresh clone's cache
+    bit for bit, only the missing ones are simulated, and load_shipped refuses the partial file."""
+    import json
+
+    config, data = generated
+    part, shipped = replace(config, cache_dir=str(tmp_path / "part")), tmp_path / "shipped"
+    od.generate(part, processes=1, show_progress=False, splits=("train", "test"))
+    with pytest.raises(ValueError, match="--partial"):
+        od.ship(part, shipped)
+    meta = json.loads(od.ship(part, shipped, partial=True).read_text())
+    assert meta["runs"] == {"train": 4, "val": 0, "test": 2}
+    assert meta["missing"] == [{"split": "val", "index": 0}, {"split": "val", "index": 1}]
+    with pytest.raises(od.NotShipped, match="partial .2 runs"):
+        od.load_shipped(part, shipped)
+
+    fresh = replace(config, cache_dir=str(tmp_path / "fresh"))
+    assert od.restore_shipped(fresh, shipped) == 6
+    assert od.restore_shipped(fresh, shipped) == 0  # already cached
+    assert od.restore_shipped(replace(fresh, seed=99), shipped) == 0  # other settings: nothing of them shipped
+    got = od.generate(fresh, show_progress=False, simulate=False)
+    assert [m["split"] for m in got.missing] == ["val", "val"]
+    for a, b in zip(got.train + got.test, data.train + data.test):
+        np.testing.assert_array_equal(a.pressure, b.pressure)
+        np.testing.assert_array_equal(a.t, b.t)
+        assert (a.b, a.d, a.ambient) == (b.b, b.d, b.ambient) and np.all(np.isnan(a.omega))
+
+    simulated, real = [], od.simulate
+    monkeypatch.setattr(od, "simulate", lambda c, b, d, seed: simulated.append((b, d)) or real(c, b, d, seed))
+    done = od.generate(fresh, processes=1, show_progress=False)
+    assert simulated == [tuple(p) for p in od.positions(config)["val"]]  # only the missing runs
+    od.ship(fresh, shipped)
+    full = od.load_shipped(fresh, shipped)
+    for a, b in zip(full.train + full.val + full.test, data.train + data.val + data.test):
+        np.testing.assert_array_equal(a.pressure, b.pressure)
+    assert len(done.val) == 2
+
+
 def test_each_run_is_simulated_with_one_blas_thread(generated, tmp_path, monkeypatch):
     threadpoolctl = pytest.importorskip("threadpoolctl")
     config, _ = generated

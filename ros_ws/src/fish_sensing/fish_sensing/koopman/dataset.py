@@ -31,7 +31,7 @@ import numpy as np
 from fish_sensing.data import artifact
 from fish_sensing.data.artifact import NotShipped, shipped_dir
 from fish_sensing.data.executors import Executor, LocalPool, add_executor_arguments, executor_from_arguments
-from fish_sensing.data.sweep import Job, ensure_registered, run_sweep
+from fish_sensing.data.sweep import Job, ensure_registered, run_sweep, save_arrays
 from fish_sensing.paths import data_path
 
 SPLITS = ("train", "val", "test")
@@ -243,12 +243,16 @@ def generate(
     A run whose simulation fails (e.g. diverges) is recorded in the cache as failed, with its
     diagnosis, left out of its split and listed in ``ObstacleDataset.failed``; it is not tried
     again unless retry_failed.
+
+    Runs that a shipped file of the same configuration holds (a partial one included, see ``ship``)
+    are copied into the cache first (``restore_shipped``), so a fresh clone simulates only the rest.
     """
     cache = data_path(config.cache_dir)
     pos = positions(config)
     bad = sorted(set(splits) - set(SPLITS))
     if bad:
         raise ValueError(f"splits must be among {SPLITS}, got {bad}")
+    restore_shipped(config, splits=splits)
     from fish_sim import scenario as scenarios
 
     executor = executor or LocalPool(max(1, processes))
@@ -305,21 +309,27 @@ def _shipped_parameters(config: DatasetConfig) -> dict:
     return json.loads(json.dumps(d))  # tuples as lists, as the manifest reads back
 
 
-def ship(config: DatasetConfig, folder: Path | None = None) -> Path:
+def ship(config: DatasetConfig, folder: Path | None = None, partial: bool = False) -> Path:
     """Write the shipped file + manifest of config from its per-run cache (nothing is simulated).
 
     The pressures are kept as the float64 the runs were cached with: the windows' DMD and the
     estimators then see exactly the numbers they were trained and scored on. The foil's rate
     (omega) is not shipped: neither training nor evaluation reads it.
+
+    ``partial`` ships the runs cached so far and lists the others in the manifest's ``missing``: a
+    dataset that takes longer than one machine's session to simulate is then carried by the
+    repository (``generate`` restores the shipped runs and simulates the missing ones), while
+    ``load_shipped`` refuses it until it is complete.
     """
     data = generate(config, show_progress=False, simulate=False)
-    if data.missing:
+    if data.missing and not partial:
         raise ValueError(
             f"{len(data.missing)} runs of the configuration are not in the cache {data_path(config.cache_dir)} "
-            f"(first: {data.missing[:2]}); simulate them first (the same command without --ship)"
+            f"(first: {data.missing[:2]}); simulate them first (the same command without --ship), "
+            "or ship what there is with --partial"
         )
     pos = positions(config)
-    bad = {(f["split"], f["index"]) for f in data.failed}
+    bad = {(f["split"], f["index"]) for f in data.failed + data.missing}
     arrays = {}
     for split in SPLITS:
         runs = data.split(split)
@@ -350,6 +360,7 @@ def ship(config: DatasetConfig, folder: Path | None = None) -> Path:
         "seed": config.seed,
         "runs": {s: len(data.split(s)) for s in SPLITS},
         "failed": [{k: f[k] for k in ("split", "index", "b", "d", "error") if k in f} for f in data.failed],
+        "missing": [{"split": m["split"], "index": m["index"]} for m in data.missing],
         "command": f"python -m fish_sensing.koopman.dataset {flags}",
         "ship_command": f"python -m fish_sensing.koopman.dataset {flags} --ship",
         "cache": str(data_path(config.cache_dir)),
@@ -370,6 +381,11 @@ def load_shipped(config: DatasetConfig, folder: Path | None = None) -> ObstacleD
     art = artifact.load(path)
     if art.manifest.get("parameters") != _shipped_parameters(config):
         raise NotShipped(f"{path.name} was simulated with other settings than this configuration")
+    if art.manifest.get("missing"):
+        raise NotShipped(
+            f"{path.name} is partial ({len(art.manifest['missing'])} runs not simulated yet; "
+            f"`{art.manifest['command']}` restores the shipped runs and simulates the rest)"
+        )
     a, runs = art.arrays, {s: [] for s in SPLITS}
     for split in SPLITS:
         if f"{split}_pressure" not in a:
@@ -390,6 +406,45 @@ def load_shipped(config: DatasetConfig, folder: Path | None = None) -> ObstacleD
     failed = list(art.manifest.get("failed", []))
     source = f"shipped {path.name} (sha256 {art.manifest['sha256'][:12]})"
     return ObstacleDataset(config, runs["train"], runs["val"], runs["test"], failed, [], source)
+
+
+def restore_shipped(config: DatasetConfig, folder: Path | None = None, splits: tuple[str, ...] = SPLITS) -> int:
+    """Copy the runs of a shipped file of config (complete or partial) that the cache lacks into the cache.
+
+    Returns how many were copied; 0 when nothing of config is shipped. A copied run's omega is NaN
+    (not shipped); its pressures, times and positions are the shipped float64 bits.
+    """
+    path = shipped_path(config, folder)
+    if not artifact.manifest_path(path).is_file():
+        return 0
+    manifest = json.loads(artifact.manifest_path(path).read_text())
+    if manifest.get("parameters") != _shipped_parameters(config):
+        return 0
+    a = artifact.load(path).arrays
+    cache = data_path(config.cache_dir)
+    copied = 0
+    for split in splits:
+        if f"{split}_pressure" not in a:
+            continue
+        for k, i in enumerate(a[f"{split}_index"]):
+            b, d = float(a[f"{split}_b"][k]), float(a[f"{split}_d"][k])
+            target = cache / f"{config.scenario}_{run_key(config, b, d, run_seed(config, split, int(i)))}.npz"
+            if target.is_file():
+                continue
+            p = a[f"{split}_pressure"][k]
+            run = Run(
+                b,
+                d,
+                a[f"{split}_t"][k],
+                p,
+                np.full(len(p), np.nan),
+                a[f"{split}_sensor_positions"][k],
+                float(a[f"{split}_ambient"][k]),
+            )
+            cache.mkdir(parents=True, exist_ok=True)
+            save_arrays(target, run_arrays(run))
+            copied += 1
+    return copied
 
 
 def dataset(config: DatasetConfig, regenerate: bool = False, folder: Path | None = None, **kw) -> ObstacleDataset:
@@ -527,13 +582,18 @@ def main(argv=None) -> None:
     add_executor_arguments(parser)
     parser.add_argument("--retry-failed", action="store_true", help="simulate runs that failed before again")
     artifact.add_ship_argument(parser, "the shipped file + manifest")
+    parser.add_argument(
+        "--partial", action="store_true", help="with --ship: ship the runs cached so far, list the rest as missing"
+    )
     add_config_arguments(parser)
     args = parser.parse_args(argv)
     config = config_from_arguments(args)
     if args.small:
         config = small_config(scenario=config.scenario, cache_dir=config.cache_dir)
+    if args.partial and args.ship is None:
+        parser.error("--partial goes with --ship")
     if args.ship is not None:
-        meta = json.loads(ship(config, args.ship).read_text())
+        meta = json.loads(ship(config, args.ship, partial=args.partial).read_text())
         print(
             f"shipped {Path(args.ship) / meta['file']}: {meta['runs']}, {meta['bytes']} bytes, sha256 {meta['sha256']}"
         )
