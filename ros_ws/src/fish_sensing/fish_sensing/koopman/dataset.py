@@ -368,6 +368,20 @@ def ship(config: DatasetConfig, folder: Path | None = None, partial: bool = Fals
     return artifact.write(shipped_path(config, folder), arrays, manifest, units, Path(__file__).parent)
 
 
+def _shipped_run(a: dict[str, np.ndarray], split: str, k: int) -> Run:
+    """The k-th shipped run of split from the shipped arrays (omega NaN: not shipped)."""
+    p = a[f"{split}_pressure"][k]
+    return Run(
+        float(a[f"{split}_b"][k]),
+        float(a[f"{split}_d"][k]),
+        a[f"{split}_t"][k],
+        p,
+        np.full(len(p), np.nan),
+        a[f"{split}_sensor_positions"][k],
+        float(a[f"{split}_ambient"][k]),
+    )
+
+
 def load_shipped(config: DatasetConfig, folder: Path | None = None) -> ObstacleDataset:
     """The runs of config from the shipped file (sha256 verified), as generate would give them.
 
@@ -390,19 +404,7 @@ def load_shipped(config: DatasetConfig, folder: Path | None = None) -> ObstacleD
     for split in SPLITS:
         if f"{split}_pressure" not in a:
             continue
-        for k in range(len(a[f"{split}_b"])):
-            p = a[f"{split}_pressure"][k]
-            runs[split].append(
-                Run(
-                    float(a[f"{split}_b"][k]),
-                    float(a[f"{split}_d"][k]),
-                    a[f"{split}_t"][k],
-                    p,
-                    np.full(len(p), np.nan),
-                    a[f"{split}_sensor_positions"][k],
-                    float(a[f"{split}_ambient"][k]),
-                )
-            )
+        runs[split] = [_shipped_run(a, split, k) for k in range(len(a[f"{split}_b"]))]
     failed = list(art.manifest.get("failed", []))
     source = f"shipped {path.name} (sha256 {art.manifest['sha256'][:12]})"
     return ObstacleDataset(config, runs["train"], runs["val"], runs["test"], failed, [], source)
@@ -427,20 +429,10 @@ def restore_shipped(config: DatasetConfig, folder: Path | None = None, splits: t
         if f"{split}_pressure" not in a:
             continue
         for k, i in enumerate(a[f"{split}_index"]):
-            b, d = float(a[f"{split}_b"][k]), float(a[f"{split}_d"][k])
-            target = cache / f"{config.scenario}_{run_key(config, b, d, run_seed(config, split, int(i)))}.npz"
+            run = _shipped_run(a, split, k)
+            target = cache / f"{config.scenario}_{run_key(config, run.b, run.d, run_seed(config, split, int(i)))}.npz"
             if target.is_file():
                 continue
-            p = a[f"{split}_pressure"][k]
-            run = Run(
-                b,
-                d,
-                a[f"{split}_t"][k],
-                p,
-                np.full(len(p), np.nan),
-                a[f"{split}_sensor_positions"][k],
-                float(a[f"{split}_ambient"][k]),
-            )
             cache.mkdir(parents=True, exist_ok=True)
             save_arrays(target, run_arrays(run))
             copied += 1
