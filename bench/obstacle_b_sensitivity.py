@@ -1,0 +1,79 @@
+"""How much the obstacle scenario's lateral line changes with the plate's distance b (issue 24).
+
+Simulates one short run per b at a fixed d (in parallel, one torch thread each) and reports, over the
+last half of each run, the foil's mean gauge pressure and the sensors' standard deviation, averaged over
+the sensors [Pa]. If these barely move with b, no estimator can read b from the lateral line at these
+settings. Any scenario parameter with --set (e.g. upstream=14, Re=3000, cells_per_chord=20); the
+defaults are the dataset's (viscous).
+
+Measured 2026-12-21 (12 s runs, d = 0.4, samples 8-12 s): with upstream 10, b = 9 gave a mean of -122 Pa
+against -62 Pa at b = 5, but with upstream 14 both gave -61 Pa: the difference came from the inlet.
+
+Run:  .venv/bin/python bench/obstacle_b_sensitivity.py --b 4 6.5 9 --set upstream=14 --set domain_length=18
+Last line: one JSON object {"b": [...], "mean_pa": [...], "std_pa": [...], "settings": [...], "seconds": s}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+try:
+    from fish_sensing.data.executors import LocalPool
+    from fish_sensing.data.sweep import single_thread
+    from fish_sensing.koopman import dataset as od
+except ImportError:  # no colcon overlay sourced: use the source tree
+    for pkg in ("fish_sensing", "fish_sim"):
+        sys.path.insert(0, str(ROOT / "ros_ws" / "src" / pkg))
+    from fish_sensing.data.executors import LocalPool
+    from fish_sensing.data.sweep import single_thread
+    from fish_sensing.koopman import dataset as od
+
+
+def statistics(config: od.DatasetConfig, b: float, d: float) -> tuple[float, float, float]:
+    """(b, mean gauge [Pa], sensor-averaged standard deviation [Pa]) over the run's last half."""
+    with single_thread():
+        run = od.simulate(config, b, d, seed=1)
+    g = run.gauge[len(run.t) // 2 :]
+    return b, float(g.mean()), float(g.std(axis=0).mean())
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--b", type=float, nargs="+", default=[4.0, 6.5, 9.0], help="plate distances [m]")
+    parser.add_argument("--d", type=float, default=0.4, help="plate offset [m]")
+    parser.add_argument("--duration", type=float, default=12.0, help="simulated seconds per run")
+    parser.add_argument("--processes", type=int, default=2)
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a scenario parameter")
+    args = parser.parse_args(argv)
+    settings = [*od.DEFAULT_SETTINGS["obstacle"], *args.set]
+    config = replace(
+        od.DatasetConfig(), scenario_values=od.scenario_values_from(settings, "obstacle"), duration=args.duration
+    )
+    t0 = time.monotonic()
+    jobs = [(config, b, args.d) for b in args.b]
+    rows = sorted(LocalPool(max(1, args.processes)).map_unordered(statistics, jobs))
+    for b, mean, std in rows:
+        print(f"b = {b:5.2f} m: mean {mean:8.2f} Pa, std {std:7.2f} Pa", file=sys.stderr)
+    print(
+        json.dumps(
+            {
+                "b": [r[0] for r in rows],
+                "d": args.d,
+                "mean_pa": [round(r[1], 3) for r in rows],
+                "std_pa": [round(r[2], 3) for r in rows],
+                "settings": settings,
+                "duration": args.duration,
+                "seconds": round(time.monotonic() - t0, 1),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    main()
