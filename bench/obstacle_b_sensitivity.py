@@ -8,6 +8,8 @@ defaults are the dataset's (viscous).
 
 Measured 2026-12-21 (12 s runs, d = 0.4, samples 8-12 s): with upstream 10, b = 9 gave a mean of -122 Pa
 against -62 Pa at b = 5, but with upstream 14 both gave -61 Pa: the difference came from the inlet.
+With upstream 14, domain_length 18 and 10 cells per chord, b = 4 against 9 (mean; std): Re 3000
+-63.7, -63.7 Pa; 23.1, 25.3 Pa. Re 10000: -65.2, -66.3 Pa; 24.1, 27.0 Pa (two runs in about 160 s).
 
 Run:  .venv/bin/python bench/obstacle_b_sensitivity.py --b 4 6.5 9 --set upstream=14 --set domain_length=18
 Last line: one JSON object {"b": [...], "mean_pa": [...], "std_pa": [...], "settings": [...], "seconds": s}.
