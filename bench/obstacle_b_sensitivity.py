@@ -21,7 +21,6 @@ import argparse
 import json
 import sys
 import time
-from dataclasses import replace
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,14 +48,12 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--b", type=float, nargs="+", default=[4.0, 6.5, 9.0], help="plate distances [m]")
     parser.add_argument("--d", type=float, default=0.4, help="plate offset [m]")
-    parser.add_argument("--duration", type=float, default=12.0, help="simulated seconds per run")
     parser.add_argument("--processes", type=int, default=2)
-    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="a scenario parameter")
+    od.add_config_arguments(parser)  # --set, --duration, ... as the dataset reads them
+    parser.set_defaults(duration=12.0)
     args = parser.parse_args(argv)
-    settings = [*od.DEFAULT_SETTINGS["obstacle"], *args.set]
-    config = replace(
-        od.DatasetConfig(), scenario_values=od.scenario_values_from(settings, "obstacle"), duration=args.duration
-    )
+    config = od.config_from_arguments(args)
+    settings = [f"{k}={v}" for k, v in config.scenario_values]
     t0 = time.monotonic()
     jobs = [(config, b, args.d) for b in args.b]
     rows = sorted(LocalPool(max(1, args.processes)).map_unordered(statistics, jobs))
@@ -70,7 +67,7 @@ def main(argv=None) -> None:
                 "mean_pa": [round(r[1], 3) for r in rows],
                 "std_pa": [round(r[2], 3) for r in rows],
                 "settings": settings,
-                "duration": args.duration,
+                "duration": config.duration,
                 "seconds": round(time.monotonic() - t0, 1),
             }
         )

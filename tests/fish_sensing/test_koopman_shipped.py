@@ -36,7 +36,7 @@ def test_the_shipped_runs_are_the_viscous_configurations_positions(config):
     assert config.scenario == "obstacle" and ("fluid", "viscous") in config.scenario_values
     art = artifact.load(od.shipped_path(config))  # sha256 verified
     meta, a = art.manifest, art.arrays
-    assert meta["parameters"] == json.loads(json.dumps({k: v for k, v in vars(config).items() if k != "cache_dir"}))
+    assert meta["parameters"] == od._shipped_parameters(config)
     pos = od.positions(config)
     listed = {(m["split"], m["index"]) for m in meta["missing"] + meta["failed"]}
     for split in od.SPLITS:

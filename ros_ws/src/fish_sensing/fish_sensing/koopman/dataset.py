@@ -227,6 +227,11 @@ def run_seed(config: DatasetConfig, split: str, index: int) -> int:
     return int(np.random.SeedSequence([config.seed, SPLITS.index(split), index]).generate_state(1)[0] % (2**31 - 1))
 
 
+def run_file(config: DatasetConfig, b: float, d: float, seed: int) -> str:
+    """The cache file name of a run."""
+    return f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
+
+
 def generate(
     config: DatasetConfig,
     processes: int = 2,
@@ -262,7 +267,7 @@ def generate(
     for split in splits:
         for i, (b, d) in enumerate(pos[split]):
             seed = run_seed(config, split, i)
-            name = f"{config.scenario}_{run_key(config, b, d, seed)}.npz"
+            name = run_file(config, b, d, seed)
             where[(split, i)] = name
             jobs.setdefault(
                 name, Job(name, (config, float(b), float(d), seed, sc), {"b": float(b), "d": float(d), "seed": seed})
@@ -329,7 +334,7 @@ def ship(config: DatasetConfig, folder: Path | None = None, partial: bool = Fals
             "or ship what there is with --partial"
         )
     pos = positions(config)
-    bad = {(f["split"], f["index"]) for f in data.failed + data.missing}
+    absent = {(f["split"], f["index"]) for f in data.failed + data.missing}
     arrays = {}
     for split in SPLITS:
         runs = data.split(split)
@@ -340,7 +345,7 @@ def ship(config: DatasetConfig, folder: Path | None = None, partial: bool = Fals
         arrays[f"{split}_ambient"] = np.array([r.ambient for r in runs])
         arrays[f"{split}_b"] = np.array([r.b for r in runs])
         arrays[f"{split}_d"] = np.array([r.d for r in runs])
-        arrays[f"{split}_index"] = np.array([i for i in range(len(pos[split])) if (split, i) not in bad])
+        arrays[f"{split}_index"] = np.array([i for i in range(len(pos[split])) if (split, i) not in absent])
         arrays[f"{split}_sensor_positions"] = np.stack([r.sensor_positions for r in runs])
     units = {k: SHIPPED_UNITS[k.replace(k.split("_")[0], "{split}", 1)] for k in arrays}
     flags = (
@@ -430,7 +435,7 @@ def restore_shipped(config: DatasetConfig, folder: Path | None = None, splits: t
             continue
         for k, i in enumerate(a[f"{split}_index"]):
             run = _shipped_run(a, split, k)
-            target = cache / f"{config.scenario}_{run_key(config, run.b, run.d, run_seed(config, split, int(i)))}.npz"
+            target = cache / run_file(config, run.b, run.d, run_seed(config, split, int(i)))
             if target.is_file():
                 continue
             cache.mkdir(parents=True, exist_ok=True)
