@@ -191,3 +191,25 @@ def test_scenario_settings_from_the_command_line():
         od.scenario_values_from(["b=5"])
     with pytest.raises(ValueError, match="cells_per_chord"):
         od.scenario_values_from(["cells_per_chord=2"])  # below the scenario's range
+
+
+def test_the_run_key_follows_the_scenarios_resolved_defaults(monkeypatch):
+    """A run's cache name and the shipped parameters hash the scenario's values over its YAML defaults: a
+    default spelled out with --set names the same runs, a changed default names new ones."""
+    from fish_sim import scenario as scenarios
+
+    plain = od.DatasetConfig(scenario_values=(("fluid", "viscous"),))
+    default_re = od.resolved_values(plain)["Re"]
+    spelled = replace(plain, scenario_values=(("Re", default_re), ("fluid", "viscous")))
+    other = replace(plain, scenario_values=(("Re", default_re * 2), ("fluid", "viscous")))
+    key = od.run_key(plain, 5.0, 0.5, 1)
+    assert od.run_key(spelled, 5.0, 0.5, 1) == key
+    assert od.run_key(other, 5.0, 0.5, 1) != key
+    sc, get = scenarios.get("obstacle"), scenarios.get
+    params = tuple(replace(q, default=17.5) if q.name == "upstream" else q for q in sc.params)
+    changed = replace(sc, params=params)  # as if the YAML's default of upstream had changed
+    parameters = od._shipped_parameters(plain)
+    monkeypatch.setattr(scenarios, "get", lambda name: changed if name == "obstacle" else get(name))
+    assert od.resolved_values(plain)["upstream"] == 17.5
+    assert od.run_key(plain, 5.0, 0.5, 1) != key
+    assert od._shipped_parameters(plain) != parameters

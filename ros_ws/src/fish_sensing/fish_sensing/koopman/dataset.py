@@ -173,11 +173,21 @@ def simulate(config: DatasetConfig, b: float, d: float, seed: int, progress=None
     return Run(float(b), float(d), t, pressure, omega, np.asarray(first.positions, float), float(first.ambient))
 
 
+def resolved_values(config: DatasetConfig) -> dict:
+    """Every parameter of the runs' scenario besides b and d: ``scenario_values`` over the scenario's defaults
+    (its YAML file), so that a changed default changes the cache key and the shipped parameters."""
+    from fish_sim import scenario as scenarios
+
+    probe = {**dict(config.scenario_values), "b": config.b_range[0], "d": config.d_range[0]}
+    values = scenarios.get(config.scenario).validate(probe)
+    return {k: v for k, v in sorted(values.items()) if k not in ("b", "d")}
+
+
 def run_key(config: DatasetConfig, b: float, d: float, seed: int) -> str:
-    """Hash of what determines one run (the cache file name)."""
+    """Hash of what determines one run (the cache file name): the resolved scenario values included."""
     what = {
         "scenario": config.scenario,
-        "values": [list(kv) for kv in config.scenario_values],
+        "values": [[k, v] for k, v in resolved_values(config).items()],
         "duration": config.duration,
         "rate": config.sample_rate,
         "b": round(float(b), 12),
@@ -311,6 +321,7 @@ def shipped_path(config: DatasetConfig, folder: Path | None = None) -> Path:
 def _shipped_parameters(config: DatasetConfig) -> dict:
     d = asdict(config)
     d.pop("cache_dir")  # where the cache lies is not what the data are
+    d["resolved_values"] = resolved_values(config)  # the scenario's defaults too: a changed YAML default shows
     return json.loads(json.dumps(d))  # tuples as lists, as the manifest reads back
 
 
