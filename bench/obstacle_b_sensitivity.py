@@ -6,12 +6,15 @@ the sensors [Pa]. If these barely move with b, no estimator can read b from the 
 settings. Any scenario parameter with --set (e.g. upstream=14, Re=3000, cells_per_chord=20); the
 defaults are the dataset's (viscous).
 
-Measured 2026-12-21 (12 s runs, d = 0.4, samples 8-12 s): with upstream 10, b = 9 gave a mean of -122 Pa
+Measured 2026-12-21 (12 s runs, d = 0.4, samples 6-12 s): with upstream 10, b = 9 gave a mean of -122 Pa
 against -62 Pa at b = 5, but with upstream 14 both gave -61 Pa: the difference came from the inlet.
-With upstream 14, domain_length 18 and 10 cells per chord, b = 4 against 9 (mean; std): Re 3000
--63.7, -63.7 Pa; 23.1, 25.3 Pa. Re 10000: -65.2, -66.3 Pa; 24.1, 27.0 Pa (two runs in about 160 s).
+With upstream 14, domain_length 18 and 10 cells per chord, b = 4 against 9 (mean; std): Re 200 -56.5,
+-52.1 Pa; 20.3, 9.9 Pa. Re 500 -60.3, -57.8 Pa; 19.3, 16.6 Pa. Re 3000 -63.7, -63.7 Pa; 23.1, 25.3 Pa.
+Re 10000 -65.2, -66.3 Pa; 24.1, 27.0 Pa (two runs in about 150-180 s). Only at the lowest Reynolds
+number does the wake decay enough between b = 4 and 9 to halve the fluctuation the foil feels; the
+scenario's defaults are now Re 200, upstream 14, domain_length 18.
 
-Run:  .venv/bin/python bench/obstacle_b_sensitivity.py --b 4 6.5 9 --set upstream=14 --set domain_length=18
+Run:  .venv/bin/python bench/obstacle_b_sensitivity.py --b 4 6.5 9 [--set Re=1000]
 Last line: one JSON object {"b": [...], "mean_pa": [...], "std_pa": [...], "settings": [...], "seconds": s}.
 """
 

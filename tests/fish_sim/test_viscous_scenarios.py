@@ -118,7 +118,7 @@ def test_obstacle_viscous_builds_and_the_foil_pitches_on_its_pin():
     assert ll.pressure.shape == (10,) and np.all(np.isfinite(ll.pressure))
     assert m.joints().names == ("foil_pin",)
     truth = m.truth()
-    assert truth.label_values == ("viscous",) and dict(zip(truth.names, truth.values))["Re"] == 1000.0
+    assert truth.label_values == ("viscous",) and dict(zip(truth.names, truth.values))["Re"] == 200.0
 
 
 def test_obstacle_viscous_foil_outline_is_refined_to_the_grid_and_stays_within_a_fiftieth_of_a_cell():
@@ -198,3 +198,4 @@ def test_polygon_inertia_of_a_square_about_its_centre_and_corner():
     sq = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
     assert polygon_inertia(sq, 2.0) == pytest.approx(2.0 / 6.0)
     assert polygon_inertia(sq, 2.0, about=(0.5, 0.5)) == pytest.approx(2.0 / 6.0 + 2.0 * 0.5)
+

@@ -16,18 +16,22 @@
       # The fluid: panel (the vortex panel method, inviscid, faster than real time) or viscous (2D
       # Navier-Stokes, the seed's own flow; on a CPU far slower than real time). Only viscous reads these:
       fluid: panel
-      # Sized for chapter 5's dataset (94 runs of 25 s) in 4 h on 2 CPU cores: compiled, one torch thread
-      # per process, two processes take about 2 min per run (measured 2026-12-21: 64 runs in 2.2 h, i.e.
-      # the 94 in about 3.2 h). The seed's: Re 10000 (nu 0.001), a 30 x 16 domain, 14 upstream;
-      # on a GPU set Re, cells_per_chord (the plate is 0.1 chord thick), domain_length, domain_width, upstream.
-      Re: 1000.0             # U_inf chord / nu; the seed's is 10 000 (nu = 0.001), out of reach on a CPU
+      # Sized for chapter 5's dataset (94 runs of 25 s) on 2 CPU cores: compiled, one torch thread per
+      # process, two processes. The seed's: Re 10000 (nu 0.001, LES), a 30 x 16 domain, 14 upstream; on a
+      # GPU set Re, cells_per_chord (the plate is 0.1 chord thick), domain_length, domain_width, upstream.
+      # Re 200, because a 2D laminar wake at Re >= 500 reaches the foil almost unchanged from b = 4 to 9,
+      # so the lateral line carries little about b (the seed's LES wake is damped by its eddy viscosity).
+      # Measured 2026-12-21, 12 s runs at d = 0.4, upstream 14, length 18, samples 6-12 s, sensor-averaged
+      # pressure std at b = 4 against b = 9: Re 200 20.3 / 9.9 Pa; Re 500 19.3 / 16.6; Re 3000 23.1 / 25.3;
+      # Re 10000 24.1 / 27.0 (bench/obstacle_b_sensitivity.py, out/explore).
+      Re: 200.0              # U_inf chord / nu; the seed's is 10 000 (nu = 0.001)
       cells_per_chord: 10    # grid cells per chord (the plate is then 1 cell thick, smeared by the kernel)
-      domain_length: 14.0    # [m]; the seed's 30 (4 m behind the leading edge)
+      domain_length: 18.0    # [m], 4 m behind the leading edge; the seed's 30
       domain_width: 6.0      # [m] between the slip walls; the seed's 16
-      # [m] inlet to the leading edge; the seed's 14. Too short for b = 8, 9: the inlet 1-2 m ahead of the
-      # plate changes the foil's mean pressure (b = 9, d = 0.4: -122 Pa, against -61 Pa with 14 upstream,
-      # where b = 5 gives -61 Pa too; measured 2026-12-21). To be raised to 14 with the next dataset.
-      upstream: 10.0
+      # [m] inlet to the leading edge, the seed's. With 10 the inlet, 1-2 m ahead of the plate at b = 8, 9,
+      # changed the foil's mean pressure (b = 9, d = 0.4, Re 1000: -122 Pa against -61 Pa with 14, where
+      # b = 5 gives -61 Pa too; measured 2026-12-21).
+      upstream: 14.0
       sensor_layout: arc     # arc (as the panel variant) | horizontal (evenly spaced in x, both sides)
       cfl: 0.8
       compile: true          # torch.compile the solver's kernels (the first steps take minutes)

@@ -240,12 +240,13 @@ register(
             ParamSpec("fluid", "panel", "fluid: the vortex panel method, or the viscous solver (then n_panels, "
                       "plate_panels, blob_radius, max_vortices, viscosity, merge_distance and coupling are unused, "
                       "and the viscous: parameters apply)", choices=("panel", "viscous")),
-            ParamSpec("Re", 1000.0, "viscous: Reynolds number U_inf chord / nu (the seed's 10 000)", 1.0, 1e5),
+            ParamSpec("Re", 200.0, "viscous: Reynolds number U_inf chord / nu (the seed's 10 000; at 500 and above a 2D "
+                      "laminar wake carries little about b)", 1.0, 1e5),
             ParamSpec("cells_per_chord", 10, "viscous: grid cells per chord (sized for chapter 5's dataset on 2 cores)", 4, 200),
-            ParamSpec("domain_length", 14.0, "viscous: domain length [m] (the seed's 30)", 4.0, 400.0),
+            ParamSpec("domain_length", 18.0, "viscous: domain length [m] (the seed's 30)", 4.0, 400.0),
             ParamSpec("domain_width", 6.0, "viscous: domain width between the slip walls [m] (the seed's 16)",
                       2.0, 200.0),
-            ParamSpec("upstream", 10.0, "viscous: inlet upstream of the leading edge [m] (the seed's 14)", 1.0, 200.0),
+            ParamSpec("upstream", 14.0, "viscous: inlet upstream of the leading edge [m] (the seed's 14)", 1.0, 200.0),
             ParamSpec("sensor_layout", "arc", "viscous: sensors evenly spaced in arc length (as the panel "
                       "variant's), or in x on both sides (§5.2's wording)", choices=("arc", "horizontal")),
             ParamSpec("cfl", 0.8, "viscous: CFL number of the solver's step", 0.05, 1.0),
