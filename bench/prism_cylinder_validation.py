@@ -7,8 +7,9 @@ under ``--cache``, resumable, a progress bar, ``--processes`` or ``--ray``).  At
 ``ymax_d``, ``cl_rms``, ``cd_avg`` and ``fy`` are checked against Table 6.1; ``ymax_d_by_u_star`` holds the
 curve, drawn in out/figures/prism_cylinder/response.png.  Each run's ``power_balance`` is the lift's work
 over the damper's in its window (1 for a settled response of eq. 6.3), and ``seed_power_bound`` the most
-that Table 6.1's lift could give over what its amplitude costs the damper at this ζ (below 1: the row is
-not a periodic solution of eq. 6.3 with m* = 10, U* = 9 and this ζ); ``bounds_power_bound`` asks it of the
+that Table 6.1's lift could give over what its amplitude costs the damper at this m* and ζ (below 1: the
+row is not a periodic solution of eq. 6.3 with this m*, U* = 9 and this ζ; it scales as 1 / (m* ζ), so
+``--m-star`` and ``--zeta`` show where the row becomes reachable); ``bounds_power_bound`` asks it of the
 most favourable answer that the four bounds accept.  The last line is one JSON object.
 
 ``--curve-from-flow-dataset`` fills the curve's other U* from the chapter-6 dataset's cached free runs
@@ -67,7 +68,8 @@ def jobs(args):
             "n_surface": 8,
         }
         # the scenario's defaults stay out of the cache key, so the runs cached before these options stay valid
-        values.update({k: v for k, v, default in (("zeta", args.zeta, 0.2), ("y0", args.y0, 0.0)) if v != default})
+        defaults = (("zeta", args.zeta, 0.2), ("y0", args.y0, 0.0), ("m_star", args.m_star, M_STAR))
+        values.update({k: v for k, v, default in defaults if v != default})
         key = json.dumps({**values, "duration": args.duration}, sort_keys=True)
         digest = hashlib.sha256(key.encode()).hexdigest()[:10]
         out.append(Job(f"prism_cylinder_U{u:g}_{digest}.npz", (values, args.duration), {"values": values}))
@@ -88,6 +90,7 @@ def flow_dataset_curve(args) -> dict[float, float]:
         "width": args.width,
         "upstream": args.upstream,
         "zeta": args.zeta,
+        "m_star": args.m_star,
     }
     differ = {k: (v, given[k]) for k, v in ours.items() if given[k] != v}
     if differ or args.y0 != 0.0:
@@ -148,6 +151,7 @@ def main():
     ap.add_argument("--window", type=float, default=60.0, help="settled end of each run that is summarised [D/U]")
     ap.add_argument("--cells-per-d", type=int, default=20)
     ap.add_argument("--zeta", type=float, default=0.2, help="damping ratio (Fig. 6.4b: 0.2)")
+    ap.add_argument("--m-star", type=float, default=M_STAR, help="mass ratio (Table 6.1: 10)")
     ap.add_argument("--y0", type=float, default=0.0, help="release offset of the cylinder [D]")
     ap.add_argument("--length", type=float, default=30.0, help="domain length [D] (the seed's 60)")
     ap.add_argument("--width", type=float, default=15.0, help="domain width [D] (the seed's 30)")
@@ -179,7 +183,7 @@ def main():
         curve[u] = r.ymax_d
         per_run[f"{u:g}"] = {k: round(v, 5) for k, v in r.__dict__.items()}
         # eq. 6.3's energy budget over the window: the lift's work over the damper's (1 when settled)
-        c = TransverseSpring.reduced(M_STAR, args.zeta, u, 1.0, 1.0, 1.0).c
+        c = TransverseSpring.reduced(args.m_star, args.zeta, u, 1.0, 1.0, 1.0).c
         per_run[f"{u:g}"]["power_balance"] = round(power_balance(d["t"], d["y"], d["cl"], c, 0.5, args.window), 4)
         print(f"U* = {u:g}: {per_run[f'{u:g}']}", flush=True)
     sources = {u: "bench" for u in curve}
@@ -191,6 +195,8 @@ def main():
         "cells_per_d": args.cells_per_d,
         "domain_d": [args.length, args.width],
         "upstream_d": args.upstream,
+        "m_star": args.m_star,
+        "zeta": args.zeta,
         "duration": args.duration,
         "window": args.window,
         "ymax_d_by_u_star": {f"{u:g}": round(curve[u], 5) for u in sorted(curve)},
@@ -204,13 +210,13 @@ def main():
         out["bounds"] = {k: bool(abs(table[k] - ref) <= tol * ref) for k, (ref, tol) in TABLE_6_1.items()}
     # the same budget asked of Table 6.1's row: at most this fraction of the damper's need can its lift supply
     out["seed_power_bound"] = round(
-        power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), M_STAR, args.zeta, 9.0), 4
+        power_bound(*(TABLE_6_1[k][0] for k in ("ymax_d", "fy", "cl_rms")), args.m_star, args.zeta, 9.0), 4
     )
     # ... and of the most favourable answer the bounds accept (least Y_max and f_y, most C_l,rms): below 1, no
     # periodic solution of eq. 6.3 at this zeta meets all of them
     (y_ref, y_tol), (f_ref, f_tol), (c_ref, c_tol) = (TABLE_6_1[k] for k in ("ymax_d", "fy", "cl_rms"))
     out["bounds_power_bound"] = round(
-        power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol), M_STAR, args.zeta, 9.0), 4
+        power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol), args.m_star, args.zeta, 9.0), 4
     )
     if curve:
         print(f"figure: {figure(curve, table, sources)}")
