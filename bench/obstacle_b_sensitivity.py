@@ -12,7 +12,9 @@ With upstream 14, domain_length 18 and 10 cells per chord, b = 4 against 9 (mean
 -52.1 Pa; 20.3, 9.9 Pa. Re 500 -60.3, -57.8 Pa; 19.3, 16.6 Pa. Re 3000 -63.7, -63.7 Pa; 23.1, 25.3 Pa.
 Re 10000 -65.2, -66.3 Pa; 24.1, 27.0 Pa (two runs in about 150-180 s). Only at the lowest Reynolds
 number does the wake decay enough between b = 4 and 9 to halve the fluctuation the foil feels; the
-scenario's defaults are now Re 200, upstream 14, domain_length 18.
+scenario's defaults are now Re 200, upstream 14, domain_length 18. These runs had the seed's 0.1 plate; the
+dataset, and so this bench, now sets plate_width=0.2 (koopman.dataset.VISCOUS_SETTINGS: a one-cell plate is
+porous, and its flow depends on where it sits in a cell).
 
 Run:  .venv/bin/python bench/obstacle_b_sensitivity.py --b 4 6.5 9 [--set Re=1000]
 Last line: one JSON object {"b": [...], "mean_pa": [...], "std_pa": [...], "settings": [...], "seconds": s}.

@@ -181,10 +181,13 @@ def test_scenario_settings_from_the_command_line():
     od.add_config_arguments(parser)
     args = parser.parse_args(["--set", "fluid=viscous", "--set", "cells_per_chord=10", "--set", "Re=1000"])
     config = od.config_from_arguments(args)
-    assert config.scenario_values == (("Re", 1000), ("cells_per_chord", 10), ("fluid", "viscous"))
-    # the obstacle runs default to the viscous fluid; a later --set overrides the default
-    assert od.config_from_arguments(parser.parse_args([])).scenario_values == (("fluid", "viscous"),)
+    assert config.scenario_values == (("Re", 1000), ("cells_per_chord", 10), ("fluid", "viscous"), ("plate_width", 0.2))
+    # the obstacle runs default to the viscous fluid with a plate two cells thick; a --set overrides either
+    viscous = (("fluid", "viscous"), ("plate_width", 0.2))
+    assert od.config_from_arguments(parser.parse_args([])).scenario_values == viscous
     assert od.config_from_arguments(parser.parse_args(["--set", "fluid=panel"])).scenario_values == (("fluid", "panel"),)
+    thin = od.config_from_arguments(parser.parse_args(["--set", "plate_width=0.1"]))
+    assert thin.scenario_values == (("fluid", "viscous"), ("plate_width", 0.1))
     with pytest.raises(ValueError, match="KEY=VALUE"):
         od.scenario_values_from(["fluid"])
     with pytest.raises(ValueError, match="each run's own"):

@@ -32,6 +32,9 @@
       # changed the foil's mean pressure (b = 9, d = 0.4, Re 1000: -122 Pa against -61 Pa with 14, where
       # b = 5 gives -61 Pa too; measured 2026-12-21).
       upstream: 14.0
+      # plate_width (a parameter of both fluids) keeps its default, the seed's 0.1, but at 10 cells
+      # per chord such a plate is one cell thick and porous under the BDIM kernel, and its flow depends on where
+      # it sits in a cell; chapter 5's viscous dataset sets plate_width 0.2 (fish_sensing.koopman.dataset).
       sensor_layout: arc     # arc (as the panel variant) | horizontal (evenly spaced in x, both sides)
       cfl: 0.8
       compile: true          # torch.compile the solver's kernels (the first steps take minutes)

@@ -540,7 +540,7 @@ def add_config_arguments(parser: argparse.ArgumentParser) -> None:
         default=[],
         metavar="KEY=VALUE",
         help="a scenario parameter of every run besides b and d, e.g. --set cells_per_chord=20; the obstacle "
-        "scenario's default is --set fluid=viscous (--set fluid=panel for the vortex panel method)",
+        "scenario's default is --set fluid=viscous --set plate_width=0.2 (--set fluid=panel for the vortex panel method)",
     )
 
 
@@ -566,12 +566,23 @@ def scenario_values_from(settings, scenario: str = "obstacle") -> tuple[tuple[st
 
 #: What the command line sets before its own ``--set`` for each scenario: the obstacle runs default to the
 #: viscous fluid, the seed's kind of flow (the panel method's wake carries almost nothing about b, issue 9);
-#: ``--set fluid=panel`` gives the panel method's.
+#: ``--set fluid=panel`` gives the panel method's. VISCOUS_SETTINGS come next where the fluid is viscous and
+#: the command line does not set them. The plate is 0.2 thick, not the seed's 0.1: at 10 cells
+#: per chord a 0.1 plate is one cell thick, porous under the BDIM kernel (mu0 never reaches 0 inside it), and
+#: how porous depends on where it sits in a cell; measured 2026-12-21 at d = 0.9, b = 8.30 (on a cell face)
+#: against 8.26 gave two different flows (top-bottom asymmetry -2.2 to -3.4 against +2.9 to +5.4 Pa, std
+#: 14.7 against 20.0 Pa), and with plate_width=0.2 the same flow (std 16.6 and 16.0 Pa, both asymmetries
+#: negative). With cells_per_chord=20 and up, --set plate_width=0.1 gives the seed's plate.
 DEFAULT_SETTINGS = {"obstacle": ("fluid=viscous",)}
+VISCOUS_SETTINGS = {"obstacle": ("plate_width=0.2",)}
 
 
 def config_from_arguments(args) -> DatasetConfig:
     settings = [*DEFAULT_SETTINGS.get(args.scenario, ()), *args.set]
+    if dict(scenario_values_from(settings, args.scenario)).get("fluid") == "viscous":
+        given = {item.partition("=")[0].strip() for item in args.set}
+        extra = [item for item in VISCOUS_SETTINGS.get(args.scenario, ()) if item.partition("=")[0] not in given]
+        settings = [*settings, *extra]
     return replace(
         DatasetConfig(),
         scenario=args.scenario,
