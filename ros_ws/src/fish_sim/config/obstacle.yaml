@@ -18,7 +18,7 @@
       fluid: panel
       # Sized for chapter 5's dataset (94 runs of 25 s) on 2 CPU cores: compiled, one torch thread per
       # process, two processes. The seed's: Re 10000 (nu 0.001, LES), a 30 x 16 domain, 14 upstream; on a
-      # GPU set Re, cells_per_chord (the plate is 0.1 chord thick), domain_length, domain_width, upstream.
+      # GPU set Re, cells_per_chord, plate_width (the dataset sets 0.2, see below), domain_length, domain_width, upstream.
       # Re 200, because a 2D laminar wake at Re >= 500 reaches the foil almost unchanged from b = 4 to 9,
       # so the lateral line carries little about b (the seed's LES wake is damped by its eddy viscosity).
       # Measured 2026-12-21, 12 s runs at d = 0.4, upstream 14, length 18, samples 6-12 s, sensor-averaged
