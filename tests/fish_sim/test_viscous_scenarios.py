@@ -198,4 +198,3 @@ def test_polygon_inertia_of_a_square_about_its_centre_and_corner():
     sq = np.array([[-0.5, -0.5], [0.5, -0.5], [0.5, 0.5], [-0.5, 0.5]])
     assert polygon_inertia(sq, 2.0) == pytest.approx(2.0 / 6.0)
     assert polygon_inertia(sq, 2.0, about=(0.5, 0.5)) == pytest.approx(2.0 / 6.0 + 2.0 * 0.5)
-

@@ -579,14 +579,13 @@ VISCOUS_SETTINGS = {"obstacle": ("plate_width=0.2",)}
 
 def config_from_arguments(args) -> DatasetConfig:
     settings = [*DEFAULT_SETTINGS.get(args.scenario, ()), *args.set]
-    if dict(scenario_values_from(settings, args.scenario)).get("fluid") == "viscous":
-        given = {item.partition("=")[0].strip() for item in args.set}
-        extra = [item for item in VISCOUS_SETTINGS.get(args.scenario, ()) if item.partition("=")[0] not in given]
-        settings = [*settings, *extra]
+    values = scenario_values_from(settings, args.scenario)
+    if dict(values).get("fluid") == "viscous":  # first, so that the command line's --set overrides them
+        values = scenario_values_from([*VISCOUS_SETTINGS.get(args.scenario, ()), *settings], args.scenario)
     return replace(
         DatasetConfig(),
         scenario=args.scenario,
-        scenario_values=scenario_values_from(settings, args.scenario),
+        scenario_values=values,
         cache_dir=args.cache,
         duration=args.duration,
         grid=args.grid,
