@@ -139,6 +139,8 @@ def write(
         raise ValueError(f"a shipped dataset is an .npz file, got {path}")
     data = npz_bytes(arrays)
     path.parent.mkdir(parents=True, exist_ok=True)
+    # Before the file is replaced: re-shipping a tracked file would otherwise always read as "+dirty".
+    commit = git_commit(repo or path.parent)
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
     tmp.write_bytes(data)
     os.replace(tmp, path)
@@ -149,7 +151,7 @@ def write(
         "bytes": len(data),
         **manifest,
         "arrays": describe_arrays(arrays, units),
-        "code_commit": git_commit(repo or path.parent),
+        "code_commit": commit,
         "package_versions": package_versions(),
         "machine": machine(),
         "created": datetime.now(UTC).strftime("%Y-%m-%dT%H:%M:%SZ"),
