@@ -60,25 +60,26 @@ def test_the_file_is_plain_numpy_and_the_same_bytes_for_the_same_arrays(tmp_path
 
 
 def test_the_code_commit_is_the_tree_before_the_file_is_shipped(tmp_path):
-    def git(*args):
-        subprocess.run(
+    def git(*args) -> str:
+        return subprocess.run(
             ["git", "-C", str(tmp_path), "-c", "user.name=t", "-c", "user.email=t@t", *args],
             check=True,
             capture_output=True,
-        )
+            text=True,
+        ).stdout.strip()
 
     git("init", "-q")
     (tmp_path / "code.py").write_text("x = 1\n")
     artifact.write(tmp_path / "x.npz", {"x": np.arange(3.0)}, {"name": "x"})
     git("add", ".")
     git("commit", "-qm", "first")
-    head = subprocess.run(["git", "-C", str(tmp_path), "rev-parse", "HEAD"], capture_output=True, text=True).stdout
+    head = git("rev-parse", "HEAD")
     # re-shipping other data from a clean tree: the tree it came from was clean
     m = artifact.write(tmp_path / "x.npz", {"x": np.arange(4.0)}, {"name": "x"})
-    assert json.loads(m.read_text())["code_commit"] == head.strip()
+    assert json.loads(m.read_text())["code_commit"] == head
     (tmp_path / "code.py").write_text("x = 2\n")  # a changed source file is dirty
     m = artifact.write(tmp_path / "x.npz", {"x": np.arange(5.0)}, {"name": "x"})
-    assert json.loads(m.read_text())["code_commit"] == head.strip() + "+dirty"
+    assert json.loads(m.read_text())["code_commit"] == head + "+dirty"
 
 
 def test_an_altered_or_missing_shipped_file_is_refused_naming_it(tmp_path):
