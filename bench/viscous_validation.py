@@ -3,7 +3,8 @@
 Cases (fish_sim.physics.viscous.validation), every one at about ``--cells-per-d`` cells per diameter:
 Taylor-Green decay on 32², 64², 128² (observed order), the divergence after a step, Schäfer & Turek
 2D-1 and 2D-2, the cylinder at Re 40 and Re 100 between slip walls ``--width`` diameters apart (the
-blockage is printed), the added mass of a circle oscillating in fluid at rest against Stokes-Wang, and a
+blockage is printed), the added mass of a circle oscillating in fluid at rest (a closed box 24 D across)
+against Stokes-Wang, and a
 free cylinder at m* = 1 on a spring at Re 100 for 200 convective times; and 2D-1 once more at 1.6 times
 the resolution (``st1_fine_*``) and the added mass likewise (``added_mass_fine_*``): how the errors fall
 with the grid.  Cases run in ``--processes``
@@ -32,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "ros_ws" / "src" / "fish_sim"))
 FIG = ROOT / "out" / "figures" / "viscous"
 
+AM_BOX_D = 24.0  # the added-mass case's closed box [D]
 CASES = ("tgv", "st1", "st2", "cyl40", "cyl100", "added_mass", "viv", "st1_fine", "added_mass_fine")
 
 BOUNDS = {  # key: (reference, allowed relative error) or a bound
@@ -126,10 +128,14 @@ def run_case(name, n, width, quick, compiled):
             arrays["cyl100_vorticity"] = _field(flow, -3.0, 20.0, -5.0, 5.0)
         arrays[name] = (ser.t, ser.cd, ser.cl)
     elif name == "added_mass":
-        cm, ref = V.added_mass(n, beta=250.0, kc=0.3, periods=4.0 if not quick else 2.5, box_d=12.0, compile=compiled)
+        # Stokes-Wang is unbounded; a closed box raises C_m: 1.218 in a 12 D box, 1.207 at 24 D and 1.206 at
+        # 32 D (20 cells/D, this session's runs)
+        cm, ref = V.added_mass(n, beta=250.0, kc=0.3, periods=4.0 if not quick else 2.5, box_d=AM_BOX_D,
+                               compile=compiled)
         out["added_mass_ca"], out["added_mass_ref"], out["added_mass_beta"] = cm, ref, 250.0
+        out["added_mass_box_d"] = AM_BOX_D
     elif name == "added_mass_fine":  # convergence: the added mass again at 1.6 times the resolution (not a bound)
-        cm, ref = V.added_mass(1.6 * n, beta=250.0, kc=0.3, periods=4.0 if not quick else 2.5, box_d=12.0,
+        cm, ref = V.added_mass(1.6 * n, beta=250.0, kc=0.3, periods=4.0 if not quick else 2.5, box_d=AM_BOX_D,
                                compile=compiled)
         out["added_mass_fine_cells_per_d"], out["added_mass_fine_ca"] = 1.6 * n, cm
     elif name == "viv":

@@ -161,6 +161,20 @@ def test_blend_is_the_fluid_outside_and_the_body_inside():
     assert torch.allclose(bdim.blend(f, zeros, zeros, zeros, vb), vb)
 
 
+def test_couette_no_slip_line_converges_to_the_wall_with_the_first_moment():
+    """The μ1 term is what puts BDIM's wall on the outline: with it the steady slip vanishes as the
+    diffusion number falls and is a fraction of a cell at the solver's D; without it the wall sits a
+    quarter of a cell or more outside at small D (README, 'Accuracy')."""
+    from fish_sim.physics.viscous.validation import couette_slip
+
+    slips = [couette_slip(D) for D in (0.002, 0.01, 0.05, 0.25)]
+    assert all(a > b for a, b in zip(slips, slips[1:]))  # further inside as D grows
+    assert -0.06 < slips[0] < 0.0 and -0.45 < slips[-1] < -0.3
+    assert couette_slip(0.01, first_moment=False) > 0.2
+    with pytest.raises(ValueError, match="diffusion"):
+        couette_slip(0.0)
+
+
 # ---- a body's footprint -------------------------------------------------------------------------------
 def circle_flow(shape, pose, dx=0.01, n=(64, 64), eps=1.0):
     g = Grid(n[0], n[1], dx, dtype=torch.float64)
