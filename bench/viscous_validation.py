@@ -3,12 +3,11 @@
 Cases (fish_sim.physics.viscous.validation), every one at about ``--cells-per-d`` cells per diameter:
 Taylor-Green decay on 32², 64², 128² (observed order), the divergence after a step, Schäfer & Turek
 2D-1 and 2D-2, the cylinder at Re 40 and Re 100 between slip walls ``--width`` diameters apart (the
-blockage is printed), the added mass of a circle oscillating in fluid at rest (a closed box 24 D across)
-against Stokes-Wang, and a
-free cylinder at m* = 1 on a spring at Re 100 for 200 convective times; and 2D-1 once more at 1.6 times
-the resolution (``st1_fine_*``) and the added mass likewise (``added_mass_fine_*``): how the errors fall
-with the grid.  Cases run in ``--processes``
-worker processes, one torch thread each, through ``torch.compile`` unless ``--eager``.  Figures go to
+blockage is printed), the added mass of a circle oscillating in fluid at rest (in a closed box 24 D
+across) against Stokes-Wang, and a free cylinder at m* = 1 on a spring at Re 100 for 200 convective
+times; and 2D-1 once more at 1.6 times the resolution (``st1_fine_*``) and the added mass likewise
+(``added_mass_fine_*``): how the errors fall with the grid.  Cases run in ``--processes`` worker
+processes, one torch thread each, through ``torch.compile`` unless ``--eager``.  Figures go to
 out/figures/viscous/.  The last line is one JSON object with the issue's keys and ``bounds``.
 
 Run: .venv/bin/python bench/viscous_validation.py [--cells-per-d 20] [--cases st1 st2 ...] [--quick]
@@ -128,8 +127,8 @@ def run_case(name, n, width, quick, compiled):
             arrays["cyl100_vorticity"] = _field(flow, -3.0, 20.0, -5.0, 5.0)
         arrays[name] = (ser.t, ser.cd, ser.cl)
     elif name == "added_mass":
-        # Stokes-Wang is unbounded; a closed box raises C_m: 1.218 in a 12 D box, 1.207 at 24 D and 1.206 at
-        # 32 D (20 cells/D, this session's runs)
+        # Stokes-Wang is unbounded and a closed box raises C_m: at 20 cells/D 1.218 in a 12 D box, 1.207 at
+        # 24 D, 1.206 at 32 D (bench/viscous_wall_study.py --parts eps --eps 1 --box 12 / 24 / 32)
         cm, ref = V.added_mass(n, beta=250.0, kc=0.3, periods=4.0 if not quick else 2.5, box_d=AM_BOX_D,
                                compile=compiled)
         out["added_mass_ca"], out["added_mass_ref"], out["added_mass_beta"] = cm, ref, 250.0
