@@ -1,10 +1,10 @@
 """Validation of the viscous (BDIM Navier-Stokes) solver against exact and classical solutions (issue 22).
 
 Cases (fish_sim.physics.viscous.validation), every one at about ``--cells-per-d`` cells per diameter:
-Taylor-Green decay on 32², 64², 128² (observed order), the divergence after a step, Schäfer & Turek
-2D-1 and 2D-2, the cylinder at Re 40 and Re 100 between slip walls ``--width`` diameters apart (the
-blockage is printed), the added mass of a circle oscillating in fluid at rest (in a closed box 24 D
-across) against Stokes-Wang, and a free cylinder at m* = 1 on a spring at Re 100 for 200 convective
+Taylor-Green decay on 32², 64², 128² (observed order), the divergence after a step, Schäfer & Turek 2D-1
+and 2D-2, the cylinder at Re 40 and Re 100 between slip walls ``--width`` diameters apart (the blockage is
+printed; inflow 16 D upstream), the added mass of a circle oscillating in fluid at rest (in a closed box
+24 D across) against Stokes-Wang, and a free cylinder at m* = 1 on a spring at Re 100 for 200 convective
 times; and 2D-1 once more at 1.6 times the resolution (``st1_fine_*``) and the added mass likewise
 (``added_mass_fine_*``): how the errors fall with the grid.  Cases run in ``--processes`` worker
 processes, one torch thread each, through ``torch.compile`` unless ``--eager``.  Figures go to
@@ -33,6 +33,9 @@ sys.path.insert(0, str(ROOT / "ros_ws" / "src" / "fish_sim"))
 FIG = ROOT / "out" / "figures" / "viscous"
 
 AM_BOX_D = 24.0  # the added-mass case's closed box [D]
+# the unbounded cylinder's domain [D]: inflow 16 D upstream, outflow 24 D downstream.  With the inflow 8 D
+# upstream the Re 100 Strouhal number was 0.1719 at 20 cells/D and 0.1724 at 32 (+4.5 %); at 16 D, 0.1691
+CYL_UPSTREAM_D, CYL_LENGTH_D = 16.0, 40.0
 CASES = ("tgv", "st1", "st2", "cyl40", "cyl100", "added_mass", "viv", "st1_fine", "added_mass_fine")
 
 BOUNDS = {  # key: (reference, allowed relative error) or a bound
@@ -111,7 +114,8 @@ def run_case(name, n, width, quick, compiled):
     elif name in ("cyl40", "cyl100"):
         re = 40.0 if name == "cyl40" else 100.0
         dur = (40.0 if re == 40 else 120.0) * s
-        flow, body, ser = V.cylinder(re, n, width, 32.0, 8.0, dur, compile=compiled, perturb=re > 50)
+        flow, body, ser = V.cylinder(re, n, width, CYL_LENGTH_D, CYL_UPSTREAM_D, dur, compile=compiled,
+                                     perturb=re > 50)
         out[f"{name}_cells_per_d"] = n
         out[f"{name}_blockage"] = 1.0 / (flow.grid.height)
         if re == 40:
