@@ -30,22 +30,21 @@ DIFFUSION = (0.002, 0.01, 0.05, 0.11, 0.25)
 
 
 def run(kind: str, value: float, cells_per_d: float, box_d: float):
-    """One 2D run in a worker: ('st1', ε or CFL) or ('added_mass', ε); returns (kind, value, results, s)."""
+    """One 2D run in a worker: 2D-1 at kernel width ε ('st1_eps') or CFL number ('st1_cfl'), or the added
+    mass at ε ('added_mass_eps'); returns (kind, value, results, seconds)."""
     import torch
 
     torch.set_num_threads(1)
     from fish_sim.physics.viscous import validation as V
 
     t0 = time.perf_counter()
-    if kind == "st1_eps":
-        _, ser = V.schafer_turek(1, cells_per_d, 6.0, eps=value)
-        out = {"cd": float(ser.cd[-1]), "dp": float(ser.dp[-1])}
-    elif kind == "st1_cfl":
-        _, ser = V.schafer_turek(1, cells_per_d, 6.0, cfl=value)
-        out = {"cd": float(ser.cd[-1]), "dp": float(ser.dp[-1])}
-    else:
+    if kind == "added_mass_eps":
         cm, _ = V.added_mass(cells_per_d, beta=250.0, kc=0.3, periods=4.0, box_d=box_d, eps=value)
         out = {"cm": cm}
+    else:
+        knob = {"st1_eps": "eps", "st1_cfl": "cfl"}[kind]
+        _, ser = V.schafer_turek(1, cells_per_d, 6.0, **{knob: value})
+        out = {"cd": float(ser.cd[-1]), "dp": float(ser.dp[-1])}
     return kind, value, out, time.perf_counter() - t0
 
 

@@ -228,35 +228,31 @@ def couette_slip(diffusion: float, eps: float = 1.0, first_moment: bool = True, 
     for i in range(1, n):
         lap[i, i - 1:i + 2] = (1.0, -2.0, 1.0)
         cen[i, i - 1], cen[i, i + 1] = -0.5, 0.5
+    ident = np.eye(m)
+
+    def aug(a):  # the affine map as an (m + 1)-square matrix on (u, 1)
+        z = np.zeros((m + 1, m + 1))
+        z[:m, :m] = a
+        z[m, m] = 1.0
+        return z
+
+    def held(a):  # the ends held: u = 0 deep in the body, 1 at the lid
+        a = a.copy()
+        a[[0, n], :] = 0.0
+        a[n, m] = 1.0
+        return a
+
     x = np.arange(m, dtype=float)
     out = []
     for theta in np.arange(positions) / positions:
         d = torch.as_tensor(x - (12.0 + theta))
-        m0 = np.diag(bdim.mu0(d, eps).numpy())
-        m1 = np.diag(bdim.mu1(d, eps).numpy()) if first_moment else np.zeros((m, m))
-        blend = m0 + m1 @ cen
-
-        def bc(a):  # the ends held: u = 0 deep in the body, 1 at the lid (affine: last column, last row)
-            a = a.copy()
-            a[[0, n], :] = 0.0
-            a[n, m] = 1.0
-            return a
-
-        def aug(a):
-            z = np.zeros((m + 1, m + 1))
-            z[:m, :m] = a
-            z[m, m] = 1.0
-            return z
-
-        ident = np.eye(m)
-        stage = bc(aug(blend @ (ident + diffusion * lap)))
+        m1 = bdim.mu1(d, eps).numpy() if first_moment else np.zeros(m)
+        blend = np.diag(bdim.mu0(d, eps).numpy()) + np.diag(m1) @ cen
+        stage = held(aug(blend @ (ident + diffusion * lap)))
         corr = 0.5 * (stage + aug(blend) + aug(blend @ (diffusion * lap)) @ stage)
-        corr[m] = 0.0
-        corr[m, m] = 1.0
-        step = bc(corr)
-        # fixed point: (step - I) z = 0 with z[m] = 1
-        a = step[:m, :m] - ident
-        u = np.linalg.solve(a, -step[:m, m])
+        corr[m] = aug(ident)[m]  # the constant's row, which the sum of three affine maps counted three times
+        step = held(corr)
+        u = np.linalg.solve(step[:m, :m] - ident, -step[:m, m])  # the fixed point, with z[m] = 1
         far = d.numpy() > eps + 2.0
         slope, icpt = np.polyfit(x[far], u[far], 1)
         out.append(-icpt / slope - (12.0 + theta))
