@@ -66,6 +66,9 @@ def jobs(args):
             "upstream": args.upstream,
             "compile": not args.eager,
             "n_surface": 8,
+            # the wall is always in the cache key: runs made before it moved (eps 1, uncompensated) stay apart
+            "eps": 1.0 if args.plain_wall else 0.75,
+            "slip_compensation": not args.plain_wall,
         }
         # the scenario's defaults stay out of the cache key, so the runs cached before these options stay valid
         defaults = (("zeta", args.zeta, 0.2), ("y0", args.y0, 0.0), ("m_star", args.m_star, M_STAR))
@@ -91,6 +94,8 @@ def flow_dataset_curve(args) -> dict[float, float]:
         "upstream": args.upstream,
         "zeta": args.zeta,
         "m_star": args.m_star,
+        "eps": 1.0 if args.plain_wall else 0.75,
+        "slip_compensation": not args.plain_wall,
     }
     differ = {k: (v, given[k]) for k, v in ours.items() if given[k] != v}
     if differ or args.y0 != 0.0:
@@ -159,6 +164,11 @@ def main():
     ap.add_argument("--cache", type=Path, default=ROOT / "out" / "prism_cylinder")
     ap.add_argument("--eager", action="store_true", help="no torch.compile")
     ap.add_argument(
+        "--plain-wall",
+        action="store_true",
+        help="the wall before issue 22's compensation (eps 1, no slip offset), as the runs before 2026-12-23",
+    )
+    ap.add_argument(
         "--curve-from-flow-dataset",
         action="store_true",
         help="add to the curve the U* of fish_sensing.flow.dataset's cached free runs that "
@@ -197,6 +207,7 @@ def main():
         "upstream_d": args.upstream,
         "m_star": args.m_star,
         "zeta": args.zeta,
+        "wall": "plain (eps 1)" if args.plain_wall else "compensated (eps 0.75)",
         "duration": args.duration,
         "window": args.window,
         "ymax_d_by_u_star": {f"{u:g}": round(curve[u], 5) for u in sorted(curve)},
