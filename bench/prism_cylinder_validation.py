@@ -113,7 +113,26 @@ def flow_dataset_curve(args) -> dict[float, float]:
     return out
 
 
-def figure(curve: dict, table: dict | None, sources: dict | None = None):
+def figure_name(args) -> str:
+    """response.png for Table 6.1's set-up (m* 10, ζ 0.2, the default grid and domain), else a name that
+    carries what differs, so that a study run does not overwrite the curve."""
+    parts = [
+        f"{tag}{v:g}"
+        for tag, v, default in (
+            ("m", args.m_star, M_STAR),
+            ("zeta", args.zeta, 0.2),
+            ("y0", args.y0, 0.0),
+            ("c", args.cells_per_d, 20),
+            ("L", args.length, 30.0),
+            ("W", args.width, 15.0),
+            ("up", args.upstream, 10.0),
+        )
+        if v != default
+    ] + (["plain"] if args.plain_wall else [])
+    return "_".join(["response", *parts]) + ".png"
+
+
+def figure(curve: dict, table: dict | None, sources: dict | None, args):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -135,10 +154,12 @@ def figure(curve: dict, table: dict | None, sources: dict | None = None):
     ax.set_xlabel("U* = U / (f_n D)")
     ax.set_ylabel("Y_max / D")
     ax.set_title(
-        "cylinder 5 D behind a square prism, m* = 10, ζ = 0.2, Re 100\n(compare the seed's Fig. 6.4(b))", fontsize=9
+        f"cylinder 5 D behind a square prism, m* = {args.m_star:g}, ζ = {args.zeta:g}, Re 100, "
+        f"{args.cells_per_d} cells/D, {args.length:g} x {args.width:g} D\n(compare the seed's Fig. 6.4(b))",
+        fontsize=9,
     )
     ax.legend(loc="upper left", fontsize=8)
-    p = FIG / "response.png"
+    p = FIG / figure_name(args)
     fig.savefig(p, dpi=130, bbox_inches="tight")
     plt.close(fig)
     return p
@@ -230,7 +251,7 @@ def main():
         power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol), args.m_star, args.zeta, 9.0), 4
     )
     if curve:
-        print(f"figure: {figure(curve, table, sources)}")
+        print(f"figure: {figure(curve, table, sources, args)}")
     print(json.dumps(out))
 
 

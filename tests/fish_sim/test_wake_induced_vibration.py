@@ -56,6 +56,20 @@ def test_power_balance_of_a_damper_driven_exactly_by_its_lift():
         power_balance(t, y, cl, 0.0, q, 50.0)
 
 
+def test_power_balance_counts_whole_cycles_when_the_damper_is_light():
+    """A window of 5.6 cycles and a lift mostly in phase with y (a stiff spring, a light damper): over the
+    part cycle that share would do work several times the damper's; over whole cycles the ratio is 1."""
+    t = np.arange(0.0, 100.0, 0.01)
+    w, c, q = 2 * math.pi * 0.12, 0.01, 0.5
+    y = 0.4 * np.sin(w * t + 0.3)
+    cl = (c * 0.4 * w * np.cos(w * t + 0.3) + 30.0 * y) / q
+    window = 5.6 / 0.12
+    k = t >= t[-1] - window
+    yd = np.gradient(y, t)
+    assert abs(np.mean(q * cl[k] * yd[k]) / np.mean(c * yd[k] ** 2) - 1.0) > 1.0  # the part cycle's error
+    assert power_balance(t, y, cl, c, q, window) == pytest.approx(1.0, rel=1e-3)
+
+
 def test_power_bound_is_one_for_a_resonant_row_whose_lift_all_goes_into_the_damper():
     m_star, zeta, u_star, f = 10.0, 0.2, 9.0, 1 / 9.0
     m = m_star * math.pi / 4

@@ -78,17 +78,36 @@ def summarize(t: np.ndarray, y: np.ndarray, cd: np.ndarray, cl: np.ndarray, wind
 
 
 def power_balance(t: np.ndarray, y: np.ndarray, cl: np.ndarray, damping: float, q: float, window: float) -> float:
-    """<F_y ẏ> / <c ẏ²> over the last ``window`` [s]: the lift's mean power over the damper's (F_y = q C_l, q =
-    ½ ρ U² D [N/m per unit C_l], c [N s/m²]). A settled periodic response of eq. 6.3 gives 1: the spring
-    and the mass store no energy over a cycle."""
+    """<F_y ẏ> / <c ẏ²> over the whole cycles of y in the last ``window`` [s]: the lift's mean power over the
+    damper's (F_y = q C_l, q = ½ ρ U² D [N/m per unit C_l], c [N s/m²]). A settled periodic response of
+    eq. 6.3 gives 1: the spring and the mass store no energy over a cycle. The work ∮ F_y dy and ∮ c ẏ dy
+    run between the first and the last upward crossing of y's mean in the window (the mean powers over the
+    whole window if y crosses fewer than twice), because over a part cycle the lift's share in phase with
+    y (the spring's and the inertia's) does work that, at light damping, can outweigh the damper's."""
     t, y, cl = (np.asarray(a, dtype=float) for a in (t, y, cl))
     if not (damping > 0 and q > 0):
         raise ValueError(f"damping and q must be > 0, got {damping!r}, {q!r}")
     if window <= 0 or window > t[-1] - t[0]:
         raise ValueError(f"window must be in (0, {t[-1] - t[0]:.4g}] s (the record's length), got {window!r}")
-    k = t >= t[-1] - window
-    yd = np.gradient(y, t)[k]
-    return float(np.mean(q * cl[k] * yd) / np.mean(damping * yd**2))
+    k = np.flatnonzero(t >= t[-1] - window)
+    f, yd = q * cl, np.gradient(y, t)
+    s = y[k] - y[k].mean()
+    up = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
+    if len(up) < 2:
+        return float(np.mean(f[k] * yd[k]) / np.mean(damping * yd[k] ** 2))
+    # ∮ F dy over whole cycles, from the first to the last crossing, each end interpolated onto the crossing
+    # so that the share of F in phase with y does no work (trapezoids of F = K y integrate to ½ K Δ(y²) = 0)
+    i0, i1 = k[up[0]], k[up[-1]]
+
+    def at_crossing(i):
+        a = -s[i - k[0]] / (s[i - k[0] + 1] - s[i - k[0]])
+        return [(1 - a) * v[i] + a * v[i + 1] for v in (y, f, yd)]
+
+    (y0, f0, d0), (y1, f1, d1) = at_crossing(i0), at_crossing(i1)
+    ys = np.r_[y0, y[i0 + 1 : i1 + 1], y1]
+    work = np.trapezoid(np.r_[f0, f[i0 + 1 : i1 + 1], f1], ys)
+    dissipated = np.trapezoid(damping * np.r_[d0, yd[i0 + 1 : i1 + 1], d1], ys)
+    return float(work / dissipated)
 
 
 def power_bound(ymax_d: float, fy: float, cl_rms: float, m_star: float, zeta: float, u_star: float) -> float:
