@@ -1,16 +1,19 @@
 """The prism_cylinder scenario against the seed's Table 6.1 (mesh M2) and its response curve (Fig. 6.4b), issue 23.
 
 A circular cylinder (m* = 10, ζ = 0.2) free across the stream 5 D behind a square prism at Re = 100:
-one run per reduced velocity U* (default 1 ... 15), each ``--duration`` D/U long, summarised over its last
-``--window`` D/U (fish_sim.wake_induced_vibration).  Runs go through the sweep runner (cached per run
-under ``--cache``, resumable, a progress bar, ``--processes`` or ``--ray``).  At U* = 9 the keys
-``ymax_d``, ``cl_rms``, ``cd_avg`` and ``fy`` are checked against Table 6.1; ``ymax_d_by_u_star`` holds the
-curve, drawn in out/figures/prism_cylinder/response.png.  Each run's ``power_balance`` is the lift's work
-over the damper's in its window (1 for a settled response of eq. 6.3), and ``seed_power_bound`` the most
-that Table 6.1's lift could give over what its amplitude costs the damper at this m* and ζ (below 1: the
-row is not a periodic solution of eq. 6.3 with this m*, U* = 9 and this ζ; it scales as 1 / (m* ζ), so
-``--m-star`` and ``--zeta`` show where the row becomes reachable); ``bounds_power_bound`` asks it of the
-most favourable answer that the four bounds accept.  The last line is one JSON object.
+one run per reduced velocity U* (default 1 ... 15), each ``--duration`` D/U long, summarised over its
+last ``--window`` D/U (fish_sim.wake_induced_vibration).  Runs go through the sweep runner (cached per
+run under ``--cache``, the wall in each run's key; resumable, a progress bar, ``--processes`` or
+``--ray``).  At U* = 9 the keys ``ymax_d``, ``cl_rms``, ``cd_avg`` and ``fy`` are checked against
+Table 6.1; ``ymax_d_by_u_star`` holds the curve, drawn in out/figures/prism_cylinder/response.png (a
+study with another m*, ζ, grid, domain or ``--plain-wall`` draws response_<what differs>.png).
+
+Each run's ``power_balance`` is the lift's work over the damper's over the window's whole cycles (1 for
+a settled response of eq. 6.3).  ``seed_power_bound`` is the most that Table 6.1's lift could give over
+what its amplitude costs the damper at this m* and ζ: below 1, the row is not a periodic solution of
+eq. 6.3 with this m*, U* = 9 and this ζ.  It scales as 1 / (m* ζ), so ``--m-star`` and ``--zeta`` show
+where the row becomes reachable; ``bounds_power_bound`` asks it of the most favourable answer that the
+four bounds accept.  The last line is one JSON object.
 
 ``--curve-from-flow-dataset`` fills the curve's other U* from the chapter-6 dataset's cached free runs
 (``fish_sensing.flow.dataset``: the same scenario and grid, 120 D/U each; ``curve_source`` says which
