@@ -73,7 +73,7 @@ def jobs(args):
             "eps": 1.0 if args.plain_wall else 0.75,
             "slip_compensation": not args.plain_wall,
         }
-        # the scenario's defaults stay out of the cache key, so the runs cached before these options stay valid
+        # these three stay out of the key at their defaults, as before the options existed
         defaults = (("zeta", args.zeta, 0.2), ("y0", args.y0, 0.0), ("m_star", args.m_star, M_STAR))
         values.update({k: v for k, v, default in defaults if v != default})
         key = json.dumps({**values, "duration": args.duration}, sort_keys=True)
