@@ -56,6 +56,16 @@ def worker(values: dict, duration: float) -> dict:
     return simulate(values, duration)
 
 
+def wall(args) -> dict:
+    """The scenario's wall parameters: the plain wall with ``--plain-wall``, else FluidParams' defaults
+    (the scenario's too: ε 0.75, slip compensation on)."""
+    from fish_sim.physics.viscous import FluidParams
+
+    if args.plain_wall:
+        return {"eps": 1.0, "slip_compensation": False}
+    return {"eps": FluidParams.eps, "slip_compensation": FluidParams.slip_compensation}
+
+
 def jobs(args):
     from fish_sensing.data.sweep import Job
 
@@ -70,8 +80,7 @@ def jobs(args):
             "compile": not args.eager,
             "n_surface": 8,
             # the wall is always in the cache key: runs made before it moved (eps 1, uncompensated) stay apart
-            "eps": 1.0 if args.plain_wall else 0.75,
-            "slip_compensation": not args.plain_wall,
+            **wall(args),
         }
         # these three stay out of the key at their defaults, as before the options existed
         defaults = (("zeta", args.zeta, 0.2), ("y0", args.y0, 0.0), ("m_star", args.m_star, M_STAR))
@@ -97,8 +106,7 @@ def flow_dataset_curve(args) -> dict[float, float]:
         "upstream": args.upstream,
         "zeta": args.zeta,
         "m_star": args.m_star,
-        "eps": 1.0 if args.plain_wall else 0.75,
-        "slip_compensation": not args.plain_wall,
+        **wall(args),
     }
     differ = {k: (v, given[k]) for k, v in ours.items() if given[k] != v}
     if differ or args.y0 != 0.0:
@@ -116,26 +124,23 @@ def flow_dataset_curve(args) -> dict[float, float]:
     return out
 
 
-def figure_name(args) -> str:
-    """response.png for Table 6.1's set-up (m* 10, ζ 0.2, the default grid and domain), else a name that
-    carries what differs, so that a study run does not overwrite the curve."""
-    parts = [
-        f"{tag}{v:g}"
-        for tag, v, default in (
-            ("m", args.m_star, M_STAR),
-            ("zeta", args.zeta, 0.2),
-            ("y0", args.y0, 0.0),
-            ("c", args.cells_per_d, 20),
-            ("L", args.length, 30.0),
-            ("W", args.width, 15.0),
-            ("up", args.upstream, 10.0),
-        )
-        if v != default
-    ] + (["plain"] if args.plain_wall else [])
-    return "_".join(["response", *parts]) + ".png"
+def figure_name(args, defaults) -> str:
+    """response.png for Table 6.1's set-up (the parser's ``defaults``), else a name that carries what
+    differs, so that a study run does not overwrite the curve."""
+    tags = {
+        "m_star": "m",
+        "zeta": "zeta",
+        "y0": "y0",
+        "cells_per_d": "c",
+        "length": "L",
+        "width": "W",
+        "upstream": "up",
+    }
+    parts = [f"{tag}{getattr(args, k):g}" for k, tag in tags.items() if getattr(args, k) != getattr(defaults, k)]
+    return "_".join(["response", *parts, *(["plain"] if args.plain_wall else [])]) + ".png"
 
 
-def figure(curve: dict, table: dict | None, sources: dict | None, args):
+def figure(curve: dict, table: dict | None, sources: dict | None, args, defaults):
     import matplotlib
 
     matplotlib.use("Agg")
@@ -162,7 +167,7 @@ def figure(curve: dict, table: dict | None, sources: dict | None, args):
         fontsize=9,
     )
     ax.legend(loc="upper left", fontsize=8)
-    p = FIG / figure_name(args)
+    p = FIG / figure_name(args, defaults)
     fig.savefig(p, dpi=130, bbox_inches="tight")
     plt.close(fig)
     return p
@@ -231,7 +236,7 @@ def main():
         "upstream_d": args.upstream,
         "m_star": args.m_star,
         "zeta": args.zeta,
-        "wall": "plain (eps 1)" if args.plain_wall else "compensated (eps 0.75)",
+        "wall": wall(args),
         "duration": args.duration,
         "window": args.window,
         "ymax_d_by_u_star": {f"{u:g}": round(curve[u], 5) for u in sorted(curve)},
@@ -254,7 +259,7 @@ def main():
         power_bound(y_ref * (1 - y_tol), f_ref * (1 - f_tol), c_ref * (1 + c_tol), args.m_star, args.zeta, 9.0), 4
     )
     if curve:
-        print(f"figure: {figure(curve, table, sources, args)}")
+        print(f"figure: {figure(curve, table, sources, args, ap.parse_args([]))}")
     print(json.dumps(out))
 
 

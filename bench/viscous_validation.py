@@ -267,7 +267,10 @@ def main():
     args = ap.parse_args()
     if args.cells_per_d < 4 or args.width < 4 or args.processes < 1:
         ap.error("--cells-per-d and --width must be >= 4 and --processes >= 1")
-    wall = {"eps": 1.0, "slip_compensation": False} if args.plain_wall else {"eps": 0.75, "slip_compensation": True}
+    from fish_sim.physics.viscous import FluidParams
+
+    wall = {"eps": 1.0, "slip_compensation": False} if args.plain_wall else {
+        "eps": FluidParams.eps, "slip_compensation": FluidParams.slip_compensation}
     res, arrays, seconds = {"cells_per_d": args.cells_per_d, "wall": wall}, {}, {}
     # longest first, so that two workers finish together
     order = sorted(args.cases, key=lambda c: CASES.index(c) if c not in ("cyl100", "viv") else -1)

@@ -76,7 +76,7 @@ class Series:
 
 
 def schafer_turek(case: int, cells_per_d: float, duration: float, dtype=torch.float32, compile: bool = False,
-                  progress=None, eps: float = 0.75, cfl: float = 0.8, slip_compensation: bool = True):
+                  progress=None, eps: float = FluidParams.eps, cfl: float = 0.8, slip_compensation: bool = FluidParams.slip_compensation):
     """The Schäfer-Turek channel (case 1: Re 20, case 2: Re 100) at about ``cells_per_d``; (flow, Series).
 
     The channel height is an exact number of cells (a multiple of 16, so cells_per_d is rounded); ``eps``,
@@ -112,8 +112,8 @@ def _record(f: ViscousFlow, body: Body, speed: float, diameter: float, duration:
 
 
 def cylinder(re: float, cells_per_d: float, width_d: float, length_d: float, upstream_d: float, duration_d: float,
-             dtype=torch.float32, compile: bool = False, perturb: bool = True, progress=None, eps: float = 0.75,
-             slip_compensation: bool = True):
+             dtype=torch.float32, compile: bool = False, perturb: bool = True, progress=None, eps: float = FluidParams.eps,
+             slip_compensation: bool = FluidParams.slip_compensation):
     """A circle of diameter 1 m in a uniform stream of 1 m/s between slip walls ``width_d`` apart;
     ``duration_d`` convective times.  The wake is kicked into shedding by a brief rotation-like
     perturbation of the inflow's first cells when ``perturb``; ``eps`` and ``slip_compensation`` as in
@@ -165,7 +165,7 @@ def dominant_frequency(t: np.ndarray, s: np.ndarray) -> float:
 
 # ---- added mass ---------------------------------------------------------------------------------------
 def added_mass(cells_per_d: float, beta: float = 200.0, kc: float = 0.3, periods: float = 4.0, box_d: float = 24.0,
-               dtype=torch.float32, compile: bool = False, eps: float = 0.75, slip_compensation: bool = True):
+               dtype=torch.float32, compile: bool = False, eps: float = FluidParams.eps, slip_compensation: bool = FluidParams.slip_compensation):
     """C_m of a circle (D = 1 m) heaving x = A sin ωt in a closed box of fluid at rest (β = D² f / ν,
     KC = 2π A / D): the force's least-squares fit F = -C_m ρ (π D²/4) ẍ + b ẋ over the last
     ``periods`` - 1 periods.  Returns (C_m, the Stokes-Wang value)."""
@@ -197,7 +197,7 @@ def added_mass(cells_per_d: float, beta: float = 200.0, kc: float = 0.3, periods
 
 def free_cylinder(cells_per_d: float, mass_ratio: float = 1.0, reduced_velocity: float = 5.0, damping_ratio: float = 0.0,
                   re: float = 100.0, duration_d: float = 200.0, width_d: float = 16.0, dtype=torch.float32,
-                  compile: bool = False, progress=None, eps: float = 0.75, slip_compensation: bool = True):
+                  compile: bool = False, progress=None, eps: float = FluidParams.eps, slip_compensation: bool = FluidParams.slip_compensation):
     """A cylinder free across the stream on a spring at Re 100 (eq. 6.3; ``eps`` and ``slip_compensation``
     as in FluidParams); returns (flow, body, Series)."""
     dx = 1.0 / cells_per_d
